@@ -417,7 +417,7 @@ def test_failing_rename_and_interrupt_leave_no_temp(tmp_path, monkeypatch):
     def no_replace(src, dst):
         raise PermissionError("simulated rename failure")
 
-    monkeypatch.setattr(wio.os, "replace", no_replace)
+    monkeypatch.setattr(wio.files.os, "replace", no_replace)  # the atomic write lives in io/files.py
     with pytest.raises(PermissionError):
         _write_sample(path)
     assert path.read_bytes() == before
@@ -451,3 +451,20 @@ def test_write_file_argument_checks(tmp_path):
     with pytest.raises(TypeError, match="kind"):
         _write_sample(tmp_path / "a.h5", kind="")
     assert _listing(tmp_path) == []
+
+
+def test_package_modules_partition_the_public_names():
+    # whirlrom.io is split by responsibility; every public name is still reached as wio.<name>
+    from whirlrom.io import datasets, errors, files, plain_values
+
+    owners = {}
+    for mod in (errors, files, datasets, plain_values):
+        for name in mod.__all__:
+            assert name not in owners, f"{name} is public in {owners.get(name)} and {mod.__name__}"
+            owners[name] = mod
+    assert set(wio.__all__) <= set(owners)
+    for name in wio.__all__:
+        assert getattr(wio, name) is getattr(owners[name], name)
+    # the names other modules of the package use beside __all__
+    assert wio.COMPLEX_LAYOUT == "real_imag_last_axis"
+    assert wio._package_version() == whirlrom.__version__

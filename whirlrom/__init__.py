@@ -8,12 +8,9 @@ structure and coupling (:mod:`whirlrom.structure`, :mod:`whirlrom.coupling`) -> 
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
-# first: size the BLAS thread pool before numpy loads it (see whirlrom/_threads.py)
-from . import _threads  # noqa: F401, I001
-
 from . import reference
+from ._threads import limit_blas_threads
+from ._version import __version__
 from .coupling import CoupledSystem
 from .hub_model import HubStateSpace
 from .identification import (
@@ -37,6 +34,7 @@ from .transfer_matrix import SpectrumError, TransferMatrix
 
 __all__ = [
     "__version__",
+    "limit_blas_threads",
     "reference",
     "HubStateSpace",
     "HUB_DOFS",

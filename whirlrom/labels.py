@@ -1,12 +1,18 @@
-"""Names and units of the hub degrees of freedom and hub loads (DESIGN.md section 2).
+"""Names and units of the hub degrees of freedom and hub loads, and their symmetry rules.
 
 The hub frame is non-rotating and right-handed: ``x`` forward along the spin axis
-(thrust positive along +x), ``y`` starboard, ``z`` down.
+(thrust positive along +x), ``y`` starboard, ``z`` down (``docs/conventions.md#hub-frame-and-rotation``
+and ``docs/conventions.md#labels``). Besides names and units this module owns what follows from the
+labels alone: the +90 deg rotation about the spin axis (:data:`ROTATION_90`), the entries
+that vanish by axial symmetry (:func:`vanishes_by_symmetry`) and the per-entry error scale
+built on that rule (:func:`entry_scales`), shared by identification and fitting.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+
+import numpy as np
 
 HUB_DOFS: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
 """Hub motion labels: translations (m), then small rotations (rad) about x, y, z."""
@@ -15,7 +21,16 @@ HUB_LOADS: tuple[str, ...] = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 """Labels of the loads the propeller exerts on the hub: forces (N), moments (N m)."""
 
 IN_PLANE_DOFS: tuple[str, ...] = ("y", "z", "theta", "psi")
+"""The cyclic (in-plane) hub DOFs: translations and rotations normal to the spin axis."""
+
 IN_PLANE_LOADS: tuple[str, ...] = ("Fy", "Fz", "My", "Mz")
+"""The cyclic (in-plane) hub loads."""
+
+COLLECTIVE_DOFS: tuple[str, ...] = ("x", "phi")
+"""Hub DOFs along and about the spin axis (seen alike by every blade)."""
+
+COLLECTIVE_LOADS: tuple[str, ...] = ("Fx", "Mx")
+"""Hub loads along and about the spin axis (thrust and torque)."""
 
 DOF_UNITS: dict[str, str] = {"x": "m", "y": "m", "z": "m", "phi": "rad", "theta": "rad", "psi": "rad"}
 LOAD_UNITS: dict[str, str] = {"Fx": "N", "Fy": "N", "Fz": "N", "Mx": "N m", "My": "N m", "Mz": "N m"}
@@ -60,3 +75,56 @@ def label_indices(labels: Sequence[str], wanted: Iterable[str], *, name: str) ->
             raise ValueError(f"{name}: label {w!r} not available; valid labels are {labels}")
         out.append(labels.index(w))
     return out
+
+
+def vanishes_by_symmetry(load: str, dof: str) -> bool:
+    """True if the transfer entry ``d load / d dof`` is zero at linear order by axial symmetry.
+
+    For N >= 3 isotropic blades the collective multi-blade coordinates decouple from the
+    cyclic ones: the collective loads (Fx, Mx) do not respond to cyclic hub motion
+    (y, z, theta, psi) and the cyclic loads (Fy, Fz, My, Mz) not to collective motion (x, phi).
+
+    Parameters
+    ----------
+    load : str
+        Hub load label (one of :data:`HUB_LOADS`).
+    dof : str
+        Hub DOF label (one of :data:`HUB_DOFS`).
+
+    Returns
+    -------
+    bool
+    """
+    return (load in COLLECTIVE_LOADS) != (dof in COLLECTIVE_DOFS)
+
+
+def entry_scales(H: np.ndarray, inputs) -> np.ndarray:
+    """Per-entry normalisation of spectrum errors, shape (6, n_in).
+
+    An entry is judged against its own largest magnitude over the band (the accuracy measure
+    of ``docs/verification.md#accuracy-measure``). Entries that vanish by axial symmetry
+    (:func:`vanishes_by_symmetry`) carry only round-off and higher-order terms; they are
+    judged against the largest entry of the same kind (force or moment rows) in their column.
+
+    Parameters
+    ----------
+    H : ndarray, shape (n_freq, 6, n_in)
+        Spectra with rows ``HUB_LOADS``.
+    inputs : sequence of str
+        Column DOF labels.
+
+    Returns
+    -------
+    ndarray, shape (6, n_in)
+        Positive scales (1 where a whole group is zero).
+    """
+    peak = np.abs(H).max(axis=0)  # (6, n_in)
+    scale = peak.copy()
+    for j, dof in enumerate(inputs):
+        for g in (range(0, 3), range(3, 6)):
+            live = [i for i in g if not vanishes_by_symmetry(HUB_LOADS[i], dof)]
+            top = max((peak[i, j] for i in live), default=0.0)
+            for i in g:
+                if vanishes_by_symmetry(HUB_LOADS[i], dof):
+                    scale[i, j] = top
+    return np.where(scale > 0, scale, 1.0)

@@ -33,9 +33,9 @@ import casadi as ca
 import numpy as np
 
 from .. import _validation as v
-from ..labels import HUB_DOFS
+from ..labels import HUB_DOFS, entry_scales
 from ..warnings import IdentificationWarning
-from .pulse import _normalize_amplitude, _simulate, _single_dof_motion, entry_scales, resolve_amplitude
+from .pulse import _normalize_amplitude, _simulate, _single_dof_motion, resolve_amplitude
 
 __all__ = ["Harmonic", "HarmonicColumns", "harmonic_columns", "harmonic_response"]
 
@@ -76,7 +76,8 @@ class Harmonic:
     periodicity_tol : float
         Warn when the amplitudes over the first and the last half of the analysed periods
         differ by more than this, relative to each entry's largest magnitude over the
-        frequencies (default 1e-4, ten times below the accuracy target of DESIGN.md).
+        frequencies (default 1e-4, ten times below the 1e-3 acceptance limit of identified
+        spectra, ``docs/verification.md#the-ladder``).
     """
 
     omega: tuple[float, ...] | None = None
@@ -111,7 +112,19 @@ class Harmonic:
              v.real_scalar("periodicity_tol", self.periodicity_tol, low=0.0, low_open=True))
 
     def amplitude_for(self, dof: str, tip_radius: float) -> float:
-        """Sine amplitude of ``dof`` (m or rad) for a propeller of tip radius ``tip_radius`` (m)."""
+        """Sine amplitude of one hub DOF, m (translations) or rad (rotations).
+
+        Parameters
+        ----------
+        dof : str
+            Hub DOF label (one of ``HUB_DOFS``).
+        tip_radius : float
+            Tip radius of the propeller, m (the default translation amplitude scales with it).
+
+        Returns
+        -------
+        float
+        """
         v.choice("dof", dof, HUB_DOFS)
         return resolve_amplitude(self.amplitude, dof, tip_radius)
 

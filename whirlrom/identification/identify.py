@@ -4,7 +4,7 @@
 (:class:`~whirlrom.identification.pulse.Pulse`: one pulse per DOF, or
 :class:`~whirlrom.identification.harmonic.Harmonic`: one sine per DOF and frequency) and
 returns the sampled hub transfer matrix as a :class:`~whirlrom.transfer_matrix.TransferMatrix`
-(DESIGN.md section 1, step 2).
+(the identification step of the transfer-matrix method, ``docs/identification.md``).
 
 Axial symmetry
 --------------
@@ -37,12 +37,13 @@ import warnings
 import numpy as np
 
 from .. import _validation as v
-from ..labels import HUB_DOFS, HUB_LOADS, IN_PLANE_DOFS, ROTATION_90
+from .._threads import blas_confined
+from ..labels import HUB_DOFS, HUB_LOADS, IN_PLANE_DOFS, ROTATION_90, entry_scales
 from ..propeller import OperatingPoint
 from ..transfer_matrix import TransferMatrix
 from ..warnings import IdentificationWarning, StabilityWarning
 from .harmonic import Harmonic, harmonic_columns
-from .pulse import Pulse, entry_scales, pulse_columns
+from .pulse import DEFAULT_BAND_HZ, Pulse, band_grid, pulse_columns
 
 __all__ = ["identify", "rotation_matrix", "mirror_column", "DOF_SETS"]
 
@@ -128,10 +129,16 @@ def _resolve_dofs(dofs, mirror: bool) -> tuple[tuple[str, ...], tuple[str, ...],
     return tuple(wanted), tuple(perturbed), mirrored
 
 
-def _default_omega() -> np.ndarray:
-    from .. import reference
+def _default_omega(excitation: Pulse | Harmonic) -> np.ndarray:
+    """Grid used when ``identify`` is given none: the band the excitation is made for.
 
-    return np.linspace(0.0, 2.0 * math.pi * reference.BAND_HZ, reference.N_FREQUENCIES)
+    A pulse covers ``0 .. f_max_hz``; a stepped sine has no band of its own and takes the
+    default pulse band. Either way :data:`~whirlrom.identification.pulse.DEFAULT_N_FREQUENCIES`
+    samples (0..90 Hz with 1101 samples for the defaults, the reference grid).
+    """
+    if isinstance(excitation, Pulse):
+        return excitation.default_omega()
+    return band_grid(DEFAULT_BAND_HZ)
 
 
 def _poles(model, op) -> np.ndarray | None:
@@ -143,6 +150,7 @@ def _poles(model, op) -> np.ndarray | None:
     return np.asarray(lin.poles)
 
 
+@blas_confined
 def identify(
     model,
     op: OperatingPoint,
@@ -170,9 +178,11 @@ def identify(
         Columns to return: ``'in-plane'`` = ``(y, z, theta, psi)``, ``'all'`` = all six in
         ``HUB_DOFS`` order, or DOF labels in the order wanted.
     omega : array_like, optional
-        Angular frequencies, rad/s, strictly increasing. Default: the reference grid 0..90 Hz
-        with 1101 samples. For ``Harmonic`` with its own ``omega`` leave this ``None`` (or
-        give the same values).
+        Angular frequencies, rad/s, strictly increasing. Default: the band of the excitation,
+        ``0 .. Pulse.f_max_hz`` with 1101 samples (0..90 Hz for the default pulse, the grid of
+        the reference case); a ``Harmonic`` without its own ``omega`` uses the default pulse
+        band. For ``Harmonic`` with its own ``omega`` leave this ``None`` (or give the same
+        values).
     mirror : bool
         Obtain the ``z`` and ``psi`` columns from the ``y`` and ``theta`` runs by the 90 deg
         rotation (axisymmetric rotor) instead of perturbing them.
@@ -182,7 +192,7 @@ def identify(
         the difference, 4/3 of it for a symmetric pulse). Doubles the cost.
     linearity_tol : float
         Threshold of the linearity check (relative error per entry, see
-        :func:`~whirlrom.identification.pulse.entry_scales`: entries judged against their own
+        :func:`~whirlrom.labels.entry_scales`: entries judged against their own
         largest magnitude, or against their column's largest entry of the same kind when they
         vanish by symmetry).
 
@@ -236,7 +246,7 @@ def identify(
 
     is_pulse = isinstance(excitation, Pulse)
     if is_pulse:
-        w = _default_omega() if omega is None else v.omega_array("omega", omega)
+        w = _default_omega(excitation) if omega is None else v.omega_array("omega", omega)
     else:
         if excitation.omega is not None and omega is not None:
             w_arg = v.omega_array("omega", omega)
@@ -248,7 +258,7 @@ def identify(
         if excitation.omega is not None:
             w = np.asarray(excitation.omega, dtype=float)
         else:
-            w = _default_omega() if omega is None else v.omega_array("omega", omega)
+            w = _default_omega(excitation) if omega is None else v.omega_array("omega", omega)
             if omega is None:
                 log.warning("harmonic identification on the default %d-frequency grid: %d simulations",
                             w.size, w.size * len(perturbed))

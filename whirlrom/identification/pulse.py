@@ -7,7 +7,7 @@ subtracted and column ``j`` of the transfer matrix is the ratio of Laplace trans
     H[:, i, j](s) = Y_i(s) / U(s),    Y_i(s) = int y_i(t) e^{-s t} dt,  U(s) = int u(t) e^{-s t} dt,
 
 evaluated at ``s = a + i omega`` on the requested grid (``a`` the exponential window, 0 by
-default). METHODS.md section 5 gives the background.
+default). ``docs/identification.md#pulse-identification`` gives the background.
 
 Transform
 ---------
@@ -75,13 +75,14 @@ import casadi as ca
 import numpy as np
 
 from .. import _validation as v
-from ..labels import HUB_DOFS, HUB_LOADS
+from ..labels import HUB_DOFS, HUB_LOADS, entry_scales, vanishes_by_symmetry  # the last two: re-exported
 from ..warnings import IdentificationWarning
 
 __all__ = [
     "Pulse", "PulseColumns", "PulseRecord", "pulse_columns", "pulse_record", "laplace_samples",
     "check_band", "entry_scales", "vanishes_by_symmetry", "resolve_amplitude",
     "DEFAULT_ROTATION_AMPLITUDE", "DEFAULT_TRANSLATION_AMPLITUDE", "PULSE_SHAPES",
+    "DEFAULT_BAND_HZ", "DEFAULT_N_FREQUENCIES", "band_grid",
 ]
 
 log = logging.getLogger(__name__)
@@ -94,6 +95,12 @@ DEFAULT_ROTATION_AMPLITUDE = 1e-6
 DEFAULT_TRANSLATION_AMPLITUDE = 1e-6
 """Default pulse amplitude of hub translations (x, y, z) in units of the tip radius R."""
 
+DEFAULT_BAND_HZ = 90.0
+"""Default upper end of the identification band, Hz (``Pulse.f_max_hz``)."""
+
+DEFAULT_N_FREQUENCIES = 1101
+"""Samples of the default spectrum grid over the band: 1100 intervals (0.082 Hz at 90 Hz)."""
+
 _TRANSLATIONS = ("x", "y", "z")
 # The pulse starts from rest: its value at t = 0 is 1e-12 of the peak, far below every
 # error source, so the simulated input equals the transformed one.
@@ -103,8 +110,6 @@ _START_LEVEL = 1e-12
 # spectrum by exp(-2 pi^2 (19/20)^2) ~ 1e-8.
 _COS_EDGE_FRACTION = 1.0 / 20.0
 _COS_EDGE_SIGMAS = 8.0  # erfc(8 / sqrt 2) / 2 ~ 6e-16
-_COLLECTIVE_LOADS = ("Fx", "Mx")
-_COLLECTIVE_DOFS = ("x", "phi")
 # Load channels below this fraction of the largest peak of the same kind are not used as a
 # decay criterion (their content is round-off), beyond those that vanish by symmetry.
 _SIGNIFICANT = 1e-6
@@ -168,6 +173,26 @@ def resolve_amplitude(spec, dof: str, tip_radius: float) -> float:
 # ----------------------------------------------------------------------------------------
 # the excitation
 # ----------------------------------------------------------------------------------------
+def band_grid(f_max_hz: float, n_frequencies: int = DEFAULT_N_FREQUENCIES) -> np.ndarray:
+    """Uniform angular-frequency grid over the band ``0 .. f_max_hz``.
+
+    Parameters
+    ----------
+    f_max_hz : float
+        Upper end of the band, Hz (> 0).
+    n_frequencies : int
+        Number of samples, end points included (>= 2; default 1101).
+
+    Returns
+    -------
+    ndarray, shape (n_frequencies,)
+        ``omega`` in rad/s, from 0 to ``2 pi f_max_hz``.
+    """
+    f_max_hz = v.real_scalar("f_max_hz", f_max_hz, low=0.0, low_open=True)
+    n_frequencies = v.integer("n_frequencies", n_frequencies, low=2)
+    return np.linspace(0.0, 2.0 * math.pi * f_max_hz, n_frequencies)
+
+
 @dataclass(frozen=True)
 class Pulse:
     """Pulse excitation for transfer-matrix identification (one run per perturbed hub DOF).
@@ -227,7 +252,7 @@ class Pulse:
         (the identified entries there amplify every error by the inverse ratio).
     """
 
-    f_max_hz: float = 90.0
+    f_max_hz: float = DEFAULT_BAND_HZ
     shape: str = "gaussian"
     amplitude: float | tuple[tuple[str, float], ...] | None = None
     width: float | None = None
@@ -285,6 +310,15 @@ class Pulse:
             )
 
     # ---- derived quantities ------------------------------------------------------------
+    def default_omega(self) -> np.ndarray:
+        """The spectrum grid this pulse is made for: :func:`band_grid` of ``f_max_hz``, rad/s.
+
+        Returns
+        -------
+        ndarray, shape (DEFAULT_N_FREQUENCIES,)
+        """
+        return band_grid(self.f_max_hz)
+
     @property
     def step(self) -> float:
         """Output time step ``dt``, s."""
@@ -318,7 +352,17 @@ class Pulse:
         return self.pulse_start + w + _COS_EDGE_SIGMAS * _COS_EDGE_FRACTION * w
 
     def shape_function(self, t):
-        """Unit-peak pulse shape ``g(t)`` as a CasADi expression of the time ``t`` (s)."""
+        """Unit-peak pulse shape ``g(t)`` as a CasADi expression.
+
+        Parameters
+        ----------
+        t : casadi.SX, casadi.MX or float
+            Time, s.
+
+        Returns
+        -------
+        casadi expression (or float for a float ``t``)
+        """
         w = self.pulse_width
         if self.shape == "gaussian":
             return ca.exp(-((t - self.pulse_start) ** 2) / (2.0 * w**2))
@@ -329,7 +373,19 @@ class Pulse:
         return 0.5 * (1.0 - ca.cos(2.0 * math.pi * (t - t1) / w)) * gate
 
     def amplitude_for(self, dof: str, tip_radius: float) -> float:
-        """Pulse amplitude of ``dof`` (m or rad) for a propeller of tip radius ``tip_radius`` (m)."""
+        """Pulse amplitude of one hub DOF, m (translations) or rad (rotations).
+
+        Parameters
+        ----------
+        dof : str
+            Hub DOF label (one of ``HUB_DOFS``).
+        tip_radius : float
+            Tip radius of the propeller, m (the default translation amplitude scales with it).
+
+        Returns
+        -------
+        float
+        """
         v.choice("dof", dof, HUB_DOFS)
         return resolve_amplitude(self.amplitude, dof, tip_radius)
 
@@ -474,43 +530,6 @@ def _tail_levels(t, y, a, dof):
     last = yw[-nt:, sig].max(axis=0) / peaks[sig]
     prev = yw[-2 * nt:-nt, sig].max(axis=0) / peaks[sig]
     return float(last.max()), float(prev.max()), float(t[-1] - t[-nt])
-
-
-def vanishes_by_symmetry(load: str, dof: str) -> bool:
-    """True if the transfer entry ``d load / d dof`` is zero at linear order by axial symmetry.
-
-    For N >= 3 isotropic blades the collective multi-blade coordinates decouple from the
-    cyclic ones: the collective loads (Fx, Mx) do not respond to cyclic hub motion
-    (y, z, theta, psi) and the cyclic loads (Fy, Fz, My, Mz) not to collective motion (x, phi).
-    """
-    return (load in _COLLECTIVE_LOADS) != (dof in _COLLECTIVE_DOFS)
-
-
-def entry_scales(H: np.ndarray, inputs) -> np.ndarray:
-    """Per-entry normalisation of spectrum errors, shape (6, n_in).
-
-    An entry is judged against its own largest magnitude over the band (DESIGN.md section 5,
-    rung 3). Entries that vanish by axial symmetry (:func:`vanishes_by_symmetry`) carry only
-    round-off and higher-order terms; they are judged against the largest entry of the same
-    kind (force or moment rows) in their column.
-
-    Parameters
-    ----------
-    H : ndarray, shape (n_freq, 6, n_in)
-        Spectra with rows ``HUB_LOADS``.
-    inputs : sequence of str
-        Column DOF labels.
-    """
-    peak = np.abs(H).max(axis=0)  # (6, n_in)
-    scale = peak.copy()
-    for j, dof in enumerate(inputs):
-        for g in (range(0, 3), range(3, 6)):
-            live = [i for i in g if not vanishes_by_symmetry(HUB_LOADS[i], dof)]
-            top = max((peak[i, j] for i in live), default=0.0)
-            for i in g:
-                if vanishes_by_symmetry(HUB_LOADS[i], dof):
-                    scale[i, j] = top
-    return np.where(scale > 0, scale, 1.0)
 
 
 # ----------------------------------------------------------------------------------------
@@ -673,6 +692,18 @@ class PulseColumns:
 
 def check_band(pulse: Pulse, omega: np.ndarray) -> float:
     """Check that the pulse spectrum covers the grid; return min ``|U(s)| / max |U|``.
+
+    Parameters
+    ----------
+    pulse : Pulse
+        The excitation (its shape, width, time step and window).
+    omega : ndarray, shape (n_freq,)
+        Angular frequencies of the grid, rad/s.
+
+    Returns
+    -------
+    float
+        Smallest ratio of the pulse spectrum on the grid to its peak.
 
     Raises
     ------

@@ -62,6 +62,7 @@ import numpy as np
 from .. import _eigen
 from .. import _validation as v
 from .. import io as wio
+from .._threads import blas_confined
 from ..hub_model import HubStateSpace
 from ..labels import DOF_UNITS, HUB_DOFS, HUB_LOADS, LOAD_UNITS, entry_unit
 from ..propeller import OperatingPoint
@@ -725,7 +726,7 @@ def _conjugate_states(poles, states, k) -> int:
 
 def _vanishes(load: str, dof: str) -> bool:
     # the identification module owns the symmetry rule (one definition for both metrics)
-    from ..identification.pulse import vanishes_by_symmetry
+    from ..labels import vanishes_by_symmetry
 
     return bool(vanishes_by_symmetry(load, dof))
 
@@ -1000,6 +1001,7 @@ def _n_poles_arg(n_poles):
 # --------------------------------------------------------------------------------------------
 # the fit
 # --------------------------------------------------------------------------------------------
+@blas_confined
 def fit_rom(
     tm: TransferMatrix,
     method: str = "vf",

@@ -37,6 +37,7 @@ import scipy.linalg
 from scipy.optimize import linear_sum_assignment
 
 from .. import _validation as v
+from .._threads import blas_confined
 from ..warnings import FitWarning
 from .realization import PoleResidueMixin, _points
 
@@ -648,6 +649,7 @@ def _fit_fixed_order(pb: _Problem, poles0: np.ndarray, c: np.ndarray, s0: float,
     return _Fit(real, upper, coef, Fhat, err, tuple(history), len(history), reason, removed)
 
 
+@blas_confined
 def vector_fit(
     s,
     F,

@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import _eigen
 from .. import _validation as v
+from .._threads import blas_confined
 from ..propeller import OperatingPoint
 from .pk import GeneralisedAero, _StructuralMatrices, operating_point_of
 
@@ -88,6 +89,7 @@ def coupled_frf(structure, spectra, op: OperatingPoint | None = None, omega=None
     return w, np.linalg.inv(Z)
 
 
+@blas_confined
 def cfrf_modes(
     structure,
     spectra,

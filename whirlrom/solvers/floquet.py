@@ -22,6 +22,7 @@ import numpy as np
 
 from .. import _eigen
 from .. import _validation as v
+from .._threads import blas_confined
 from ..model import mbc
 from ..propeller import OperatingPoint
 
@@ -78,6 +79,7 @@ class FloquetResult(_eigen.EigenvalueMeasures):
         return bool(np.all(np.abs(self.multipliers) < 1.0))
 
 
+@blas_confined
 def floquet_analysis(
     coupled,
     op: OperatingPoint,

@@ -39,6 +39,7 @@ from scipy.optimize import brentq
 
 from .. import _eigen
 from .. import _validation as v
+from .._threads import blas_confined
 from ..propeller import OperatingPoint
 from ..structure import check_structure
 from ..warnings import WhirlromWarning
@@ -132,6 +133,7 @@ class _GCompanion(_StructuralMatrices):
         return lam, V[:, : self.n, :]
 
 
+@blas_confined
 def g_method(structure, spectra, op: OperatingPoint | None = None, *, omega=None,
              weight: float = 1.0,
              xtol: float = 1e-12, refine: bool = True) -> GResult:

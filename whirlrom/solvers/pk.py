@@ -31,6 +31,7 @@ import scipy.linalg
 
 from .. import _eigen
 from .. import _validation as v
+from .._threads import blas_confined
 from ..coupling.coupled_system import connect_hub, label_modes, participation
 from ..propeller import OperatingPoint
 from ..structure import check_structure
@@ -359,6 +360,7 @@ def _iterate_mode(
     return p, u, max_iter, False, "max_iter"
 
 
+@blas_confined
 def pk_solve(
     structure,
     spectra,

@@ -38,6 +38,7 @@ from scipy.optimize import brentq
 
 from .. import _eigen
 from .. import _validation as v
+from .._threads import blas_confined
 from ..warnings import WhirlromWarning
 from .case import WhirlCase
 
@@ -517,6 +518,7 @@ def _assign(ref, ref_shapes, ref_labels, c: ModeCandidates) -> np.ndarray:
     return order
 
 
+@blas_confined
 def flutter_sweep(
     case: WhirlCase,
     method: str = "rom",
