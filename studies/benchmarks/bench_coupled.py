@@ -97,4 +97,7 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
+    from whirlrom import limit_blas_threads
+
+    limit_blas_threads(1)  # the whole run single-threaded, as importing whirlrom used to do
     main()

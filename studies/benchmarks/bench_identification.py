@@ -106,4 +106,7 @@ def main(n_runs: int = 5, n_harmonic_runs: int = 3) -> dict:
 
 
 if __name__ == "__main__":
+    from whirlrom import limit_blas_threads
+
+    limit_blas_threads(1)  # the whole run single-threaded, as importing whirlrom used to do
     main()
