@@ -7,13 +7,14 @@ is several times faster (``fit_rom`` of the flap spectra 8x, the sweep tests 2-4
 environment variable, no thread pool). Instead:
 
 - :data:`blas_confined` (a re-entrant context manager and decorator) is applied at the heavy
-  public entry points (identification, fitting, the pk/g/cFRF/Floquet solvers, the sweep). The
+  public entry points (identification, fitting, the pk/g/cFRF/Floquet solvers, the sweep, the
+  command line). The
   outermost entry on a thread limits the BLAS pools to ``WHIRLROM_BLAS_THREADS`` threads
   (default 1; ``0`` leaves BLAS alone) and restores the previous sizes on exit; nested entries
   cost a counter increment. If the pools are already that small (the user limited them), it
   does nothing.
 - :func:`limit_blas_threads` limits the whole process explicitly, for programs that call
-  lower-level functions in loops (the benchmarks do this once).
+  lower-level functions in loops (the benchmarks and the test suite do this once).
 
 The outermost entry costs about 40 microseconds (threadpoolctl's cached controller; a plain
 ``threadpool_limits`` call rescans the loaded libraries, 3-6 ms), nested entries under a

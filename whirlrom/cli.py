@@ -14,6 +14,8 @@ import math
 import sys
 from pathlib import Path
 
+from ._threads import blas_confined
+
 __all__ = ["main", "build_parser"]
 
 
@@ -169,7 +171,8 @@ def main(argv=None) -> int:
         level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s"
     )
     try:
-        return args.func(args)
+        with blas_confined:  # the whole command with whirlrom's BLAS limit, restored at the end
+            return args.func(args)
     except (ValueError, TypeError, OSError) as exc:
         print(f"whirlrom {args.command}: error: {exc}", file=sys.stderr)
         return 2
