@@ -14,7 +14,7 @@ environment variable, no thread pool). Instead:
   cost a counter increment. If the pools are already that small (the user limited them), it
   does nothing.
 - :func:`limit_blas_threads` limits the whole process explicitly, for programs that call
-  lower-level functions in loops (the benchmarks and the test suite do this once).
+  lower-level functions in loops (the benchmarks do this once).
 
 The outermost entry costs about 40 microseconds (threadpoolctl's cached controller; a plain
 ``threadpool_limits`` call rescans the loaded libraries, 3-6 ms), nested entries under a
