@@ -13,7 +13,8 @@ MODULES = [
     "whirlrom", "whirlrom.model", "whirlrom.identification", "whirlrom.rational", "whirlrom.structure",
     "whirlrom.coupling", "whirlrom.solvers", "whirlrom.reference", "whirlrom.plotting", "whirlrom.io",
     "whirlrom.studies.sweep", "whirlrom.studies.figures", "whirlrom.studies.demo", "whirlrom.config",
-    "whirlrom.solvers.floquet", "whirlrom.solvers.cfrf", "whirlrom.model.coupled",
+    "whirlrom.solvers.floquet", "whirlrom.solvers.cfrf", "whirlrom.coupling.nonlinear", "whirlrom.blades",
+    "whirlrom.aero", "whirlrom.model.mbc", "whirlrom.model.symbolic",
 ]
 SKIP_PARAMS = {"self", "cls", "args", "kwargs"}
 

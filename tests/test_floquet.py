@@ -8,8 +8,8 @@ import pytest
 
 from whirlrom import reference as ref
 from whirlrom.coupling import CoupledSystem
+from whirlrom.coupling.nonlinear import CoupledPropellerModel
 from whirlrom.model import PropellerModel
-from whirlrom.model.coupled import CoupledPropellerModel
 from whirlrom.solvers import matrix_pencil
 from whirlrom.solvers.floquet import floquet_analysis
 

@@ -1,4 +1,4 @@
-"""Damping ratio and damped frequency of eigenvalues, shared by every result object.
+"""Damping ratio, damped frequency and whirl sense of eigenvalues, shared by every result object.
 
 The eigenvalues ``lambda`` (1/s) of the coupled solvers, the Floquet exponents, the ROM poles
 and the identified poles are all read the same way: ``zeta = -Re lambda / |lambda|``
@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-__all__ = ["EigenvalueMeasures", "damping_ratio", "frequency_hz"]
+__all__ = ["EigenvalueMeasures", "damping_ratio", "frequency_hz", "whirl_ratio"]
 
 
 def damping_ratio(lam) -> np.ndarray:
@@ -44,6 +44,39 @@ def frequency_hz(lam) -> np.ndarray:
         Eigenvalues, 1/s.
     """
     return np.abs(np.asarray(lam, complex).imag) / (2.0 * math.pi)
+
+
+def whirl_ratio(theta, psi, eigenvalue) -> np.ndarray:
+    """Sense of whirl of hub rotations ``(theta, psi)`` of modes ``exp(eigenvalue t)``.
+
+    The real motion ``Re((theta, psi) e^{lambda t})`` of a mode with ``Im lambda > 0`` splits
+    into a circular component turning with the rotor (from +y towards +z, i.e. positive about
+    +x), of amplitude ``|theta + i psi|``, and one turning against it, ``|theta - i psi|``;
+    for ``Im lambda < 0`` the two swap. The ratio ``(fwd - bwd) / (fwd + bwd)`` is +1 for pure
+    forward whirl, -1 for pure backward whirl and 0 for planar motion (or no hub rotation).
+
+    Parameters
+    ----------
+    theta, psi : array_like, complex, shape (k,)
+        Hub pitch and yaw components of the mode shapes.
+    eigenvalue : array_like, complex, shape (k,)
+        Eigenvalues, 1/s.
+
+    Returns
+    -------
+    ndarray, shape (k,)
+    """
+    theta, psi = np.asarray(theta, complex), np.asarray(psi, complex)
+    lam = np.asarray(eigenvalue, complex)
+    fwd = np.abs(theta + 1j * psi)
+    bwd = np.abs(theta - 1j * psi)
+    fwd, bwd = np.where(lam.imag < 0, bwd, fwd), np.where(lam.imag < 0, fwd, bwd)
+    tot = fwd + bwd
+    out = np.zeros(np.broadcast(fwd, lam).shape)
+    ok = tot > 0
+    out[ok] = (fwd - bwd)[ok] / tot[ok]
+    out[lam.imag == 0] = 0.0  # aperiodic motion has no whirl sense
+    return out
 
 
 class EigenvalueMeasures:

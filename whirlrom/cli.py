@@ -103,6 +103,9 @@ def _fit(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import reference as ref
+    from .aero.strip import AERO_SHORTHANDS
+
     parser = argparse.ArgumentParser(
         prog="whirlrom", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -121,13 +124,13 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument(
         "--blade",
         default="rigid",
-        choices=("rigid", "rigid-mass", "flap"),
+        choices=ref.BLADE_VARIANTS,
         help="reference blade model (without a TOML file)",
     )
     ident.add_argument(
         "--aero",
         default="wagner",
-        choices=("wagner", "quasi-steady"),
+        choices=AERO_SHORTHANDS,
         help="aerodynamics of the reference case (without a TOML file)",
     )
     ident.add_argument("--incidence-deg", type=float, default=0.0, help="reference blade incidence, deg")

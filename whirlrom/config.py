@@ -12,7 +12,7 @@ Example::
     incidence_deg = 0.0
 
     [propeller.blade]
-    kind = "flap"             # "rigid" or "flap"
+    kind = "flap"             # "rigid" or "flap" (whirlrom.blades.BLADE_KINDS)
     mass_per_length = 2.0     # kg/m (0 for massless rigid blades)
     flap_frequency_hz = 30.0  # or hinge_stiffness (N m/rad)
 
@@ -22,7 +22,7 @@ Example::
     density = 1.225           # kg/m^3
 
     [model]
-    aero = "wagner"           # or "quasi-steady"
+    aero = "wagner"           # or "quasi-steady" (whirlrom.aero.AERO_SHORTHANDS)
 
 A file may instead name the reference case: ``reference = "flap"`` at the top level (with
 optional ``incidence_deg``), and override the operating point.
@@ -32,11 +32,13 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 from . import reference as ref
-from .propeller import FlapBlade, OperatingPoint, Propeller, RigidBlade
+from .aero.strip import AeroModel, aero_model
+from .blades import BLADE_KINDS
+from .propeller import OperatingPoint, Propeller
 
 __all__ = ["RunConfig", "load_config"]
 
@@ -65,29 +67,29 @@ class RunConfig:
         The propeller (from the ``[propeller]`` table or the named reference case).
     operating_point : OperatingPoint
         Flight condition (airspeed m/s, rotor speed rad/s, density kg/m^3).
-    aero : {'wagner', 'quasi-steady'}
-        Strip aerodynamics of the propeller model (``[model] aero``).
+    aero : AeroModel or str
+        Strip aerodynamics of the propeller model (``[model] aero``, a shorthand of
+        :func:`whirlrom.aero.aero_model`); stored as the model object.
     """
 
     propeller: Propeller
     operating_point: OperatingPoint
-    aero: str = "wagner"
+    aero: AeroModel | str = "wagner"
+
+    def __post_init__(self):
+        object.__setattr__(self, "aero", aero_model(self.aero))
 
 
 def _blade(d: dict, where: str):
     d = dict(d)
     kind = d.pop("kind", "rigid")
-    if kind == "rigid":
-        unknown = set(d) - {"mass_per_length"}
-        if unknown:
-            raise ValueError(f"{where}: unknown keys {sorted(unknown)} for a rigid blade")
-        return RigidBlade(**d)
-    if kind == "flap":
-        unknown = set(d) - {"mass_per_length", "flap_frequency_hz", "hinge_stiffness", "hinge_damping"}
-        if unknown:
-            raise ValueError(f"{where}: unknown keys {sorted(unknown)} for a flap blade")
-        return FlapBlade(**d)
-    raise ValueError(f"{where}.kind must be 'rigid' or 'flap', got {kind!r}")
+    if not isinstance(kind, str) or kind not in BLADE_KINDS:
+        raise ValueError(f"{where}.kind must be one of {tuple(BLADE_KINDS)}, got {kind!r}")
+    cls = BLADE_KINDS[kind]
+    unknown = set(d) - {f.name for f in fields(cls)}
+    if unknown:
+        raise ValueError(f"{where}: unknown keys {sorted(unknown)} for a {kind} blade")
+    return cls(**d)
 
 
 def _propeller(d: dict) -> Propeller:
@@ -153,7 +155,7 @@ def load_config(path) -> RunConfig:
                 raise ValueError("needs a [propeller] table or reference = '<blade>'")
             prop = _propeller(data["propeller"])
             op = _operating_point(data.get("operating_point", {}), None)
-        aero = data.get("model", {}).get("aero", "wagner")
+        aero = aero_model(data.get("model", {}).get("aero", "wagner"))
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{path}: {exc}") from exc
     return RunConfig(propeller=prop, operating_point=op, aero=aero)

@@ -13,84 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _validation as v
+from .blades import BladeModel, FlapBlade, RigidBlade
 
 __all__ = ["RigidBlade", "FlapBlade", "Propeller", "OperatingPoint"]
-
-
-@dataclass(frozen=True)
-class RigidBlade:
-    """Rigid blade, massless (``mass_per_length=0``) or with mass lumped at the strip midpoints.
-
-    Parameters
-    ----------
-    mass_per_length : float
-        Blade mass per unit span, kg/m (>= 0). With mass, the blade's inertial
-        (d'Alembert) loads appear in the hub transfer matrix.
-    """
-
-    mass_per_length: float = 0.0
-
-    def __post_init__(self):
-        object.__setattr__(
-            self, "mass_per_length", v.real_scalar("mass_per_length", self.mass_per_length, low=0.0)
-        )
-
-    @property
-    def kind(self) -> str:
-        return "rigid-mass" if self.mass_per_length > 0 else "rigid"
-
-
-@dataclass(frozen=True)
-class FlapBlade:
-    """Rigid blade on a flap hinge at the hub radius, with a root spring.
-
-    Give exactly one of ``flap_frequency_hz`` (non-rotating flap frequency, Hz, > 0) or
-    ``hinge_stiffness`` (N m/rad, any sign; a negative spring is accepted so that unstable
-    blades can be studied, and is reported by ``PropellerModel.linearize``).
-
-    Parameters
-    ----------
-    mass_per_length : float
-        Blade mass per unit span, kg/m (> 0), lumped at the strip midpoints.
-    flap_frequency_hz : float, optional
-        Non-rotating flap frequency, Hz; the spring is ``(2 pi f)^2 I_beta``.
-    hinge_stiffness : float, optional
-        Flap-hinge spring stiffness, N m/rad.
-    hinge_damping : float
-        Viscous flap-hinge damping, N m s/rad (>= 0, default 0).
-    """
-
-    mass_per_length: float
-    flap_frequency_hz: float | None = None
-    hinge_stiffness: float | None = None
-    hinge_damping: float = 0.0
-
-    def __post_init__(self):
-        object.__setattr__(
-            self,
-            "mass_per_length",
-            v.real_scalar("mass_per_length", self.mass_per_length, low=0.0, low_open=True),
-        )
-        if (self.flap_frequency_hz is None) == (self.hinge_stiffness is None):
-            raise ValueError(
-                "FlapBlade needs exactly one of flap_frequency_hz or hinge_stiffness, got "
-                f"flap_frequency_hz={self.flap_frequency_hz!r}, hinge_stiffness={self.hinge_stiffness!r}"
-            )
-        if self.flap_frequency_hz is not None:
-            object.__setattr__(
-                self,
-                "flap_frequency_hz",
-                v.real_scalar("flap_frequency_hz", self.flap_frequency_hz, low=0.0, low_open=True),
-            )
-        else:
-            object.__setattr__(
-                self, "hinge_stiffness", v.real_scalar("hinge_stiffness", self.hinge_stiffness)
-            )
-        object.__setattr__(self, "hinge_damping", v.real_scalar("hinge_damping", self.hinge_damping, low=0.0))
-
-    @property
-    def kind(self) -> str:
-        return "flap"
 
 
 def _per_strip(name: str, value, n_strips: int, *, positive: bool) -> tuple[float, ...]:
@@ -136,8 +61,9 @@ class Propeller:
         ``incidence`` is added to it.
     incidence : float
         Blade incidence (collective pitch offset), rad.
-    blade : RigidBlade or FlapBlade
-        Blade structural model.
+    blade : BladeModel
+        Blade structural model: :class:`~whirlrom.blades.RigidBlade`,
+        :class:`~whirlrom.blades.FlapBlade` or a user's :class:`~whirlrom.blades.BladeModel`.
     drag_coefficient : float
         Section profile-drag coefficient (>= 0, default 0: no profile drag).
     """
@@ -151,7 +77,7 @@ class Propeller:
     design_advance_ratio: float | None = None
     pitch: tuple[float, ...] | None = None
     incidence: float = 0.0
-    blade: RigidBlade | FlapBlade = field(default_factory=RigidBlade)
+    blade: BladeModel = field(default_factory=RigidBlade)
     drag_coefficient: float = 0.0
 
     def __post_init__(self):
@@ -183,9 +109,10 @@ class Propeller:
             )
         else:
             set_(self, "pitch", _per_strip("pitch", self.pitch, self.n_strips, positive=False))
-        if not isinstance(self.blade, RigidBlade | FlapBlade):
+        if not isinstance(self.blade, BladeModel):
             raise TypeError(
-                f"blade must be a RigidBlade or FlapBlade, got {self.blade!r} ({type(self.blade).__name__})"
+                "blade must be a blade model (RigidBlade, FlapBlade or another whirlrom.blades.BladeModel), "
+                f"got {self.blade!r} ({type(self.blade).__name__})"
             )
 
     # ---- derived geometry (cheap, recomputed on demand so the object stays a plain value) ----
@@ -216,15 +143,17 @@ class Propeller:
 
     @property
     def incidence_deg(self) -> float:
+        """Blade incidence, degrees."""
         return math.degrees(self.incidence)
 
     @property
     def blade_model(self) -> str:
-        """``'rigid'`` (massless), ``'rigid-mass'`` or ``'flap'``."""
+        """Display name of the blade model: ``'rigid'`` (massless), ``'rigid-mass'``, ``'flap'``, ..."""
         return self.blade.kind
 
     @property
     def has_mass(self) -> bool:
+        """Whether the blades carry mass (their inertial loads are in the model)."""
         return self.blade.mass_per_length > 0
 
     @property
@@ -257,9 +186,7 @@ class Propeller:
         """Flap-hinge spring, N m/rad (flap blades only)."""
         if not isinstance(self.blade, FlapBlade):
             raise AttributeError("hinge_stiffness is defined for flap blades only")
-        if self.blade.hinge_stiffness is not None:
-            return self.blade.hinge_stiffness
-        return (2.0 * math.pi * self.blade.flap_frequency_hz) ** 2 * self.flap_inertia
+        return self.blade.spring_stiffness(self)
 
     @property
     def solidity(self) -> float:
@@ -330,10 +257,12 @@ class OperatingPoint:
 
     @property
     def rpm(self) -> float:
+        """Rotor speed, rev/min."""
         return self.rotor_speed * 30.0 / math.pi
 
     @property
     def rotor_speed_hz(self) -> float:
+        """Rotor speed, Hz (rev/s)."""
         return self.rotor_speed / (2.0 * math.pi)
 
     @property

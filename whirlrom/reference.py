@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from . import _validation as v
+from .aero.strip import AeroModel, aero_model
 from .propeller import FlapBlade, OperatingPoint, Propeller, RigidBlade
 
 __all__ = [
@@ -40,6 +41,7 @@ __all__ = [
     "operating_point",
     "pylon",
     "sweep_rotor_speeds",
+    "BLADE_VARIANTS",
 ]
 
 N_BLADES = 3
@@ -63,7 +65,8 @@ BAND_HZ = 90.0  # identification band 0..90 Hz
 N_FREQUENCIES = 1101  # samples in the band (>= 1100), 0.082 Hz spacing
 SWEEP_MAX_FACTOR = 1.2  # sweeps run up to 1.2x the nominal rotor speed
 
-_BLADES = ("rigid", "rigid-mass", "flap")
+BLADE_VARIANTS = ("rigid", "rigid-mass", "flap")
+"""Names of the reference blade variants (arguments ``blade`` of :func:`propeller`, :func:`pylon`)."""
 
 
 def propeller(
@@ -83,14 +86,13 @@ def propeller(
         Non-rotating flap frequency of the flap blades, Hz (30 by default; 15 and 60 for the
         flap study). Ignored for rigid blades.
     """
-    v.choice("blade", blade, _BLADES)
+    v.choice("blade", blade, BLADE_VARIANTS)
     inc = math.radians(v.real_scalar("incidence_deg", incidence_deg, low=-60.0, high=60.0))
-    if blade == "rigid":
-        b = RigidBlade()
-    elif blade == "rigid-mass":
-        b = RigidBlade(mass_per_length=BLADE_MASS_PER_LENGTH)
-    else:
-        b = FlapBlade(mass_per_length=BLADE_MASS_PER_LENGTH, flap_frequency_hz=flap_frequency_hz)
+    b = {
+        "rigid": RigidBlade,
+        "rigid-mass": lambda: RigidBlade(mass_per_length=BLADE_MASS_PER_LENGTH),
+        "flap": lambda: FlapBlade(mass_per_length=BLADE_MASS_PER_LENGTH, flap_frequency_hz=flap_frequency_hz),
+    }[blade]()
     return Propeller(
         n_blades=N_BLADES,
         tip_radius=TIP_RADIUS,
@@ -125,7 +127,15 @@ def sweep_rotor_speeds(
     n: int = 25, start_factor: float = 0.1, stop_factor: float = SWEEP_MAX_FACTOR
 ) -> np.ndarray:
     """Rotor speeds of the reference sweep, rad/s: ``n`` points from ``start_factor`` to
-    ``stop_factor`` times the nominal speed (the aerodynamics vanish at Omega = 0)."""
+    ``stop_factor`` times the nominal speed (the aerodynamics vanish at Omega = 0).
+
+    Parameters
+    ----------
+    n : int
+        Number of points (>= 2).
+    start_factor, stop_factor : float
+        First and last speed as multiples of the nominal rotor speed (``0 <= start < stop``).
+    """
     n = v.integer("n", n, low=2)
     a = v.real_scalar("start_factor", start_factor, low=0.0)
     b = v.real_scalar("stop_factor", stop_factor, low=a, low_open=True)
@@ -150,11 +160,11 @@ def pylon(blade: str = "rigid", damping_ratio: float = 0.0):
     """
     from .structure import Pylon2DOF
 
-    v.choice("blade", blade, _BLADES)
-    if blade == "rigid":
+    v.choice("blade", blade, BLADE_VARIANTS)
+    prop = propeller(blade)
+    if not prop.has_mass:
         inertia, jp = PYLON_INERTIA, POLAR_INERTIA
     else:
-        prop = propeller(blade)
         inertia = PYLON_INERTIA - (prop.blades_mass * PIVOT_DISTANCE**2 + prop.polar_inertia / 2.0)
         jp = 0.0
     zeta = v.real_scalar("damping_ratio", damping_ratio, low=0.0, high=1.0)
@@ -173,7 +183,7 @@ def pylon(blade: str = "rigid", damping_ratio: float = 0.0):
 
 def case(
     blade: str = "rigid",
-    aero: str = "wagner",
+    aero: AeroModel | str = "wagner",
     incidence_deg: float = 0.0,
     *,
     n_speeds: int = 12,
@@ -186,7 +196,9 @@ def case(
     ----------
     blade : {'rigid', 'rigid-mass', 'flap'}
         Blade model; the pylon carries the blades' rigid-body inertia only for massless blades.
-    aero : {'wagner', 'quasi-steady'}
+    aero : AeroModel or str
+        Strip aerodynamics: an :class:`~whirlrom.aero.AeroModel` or a shorthand
+        (``'wagner'``, ``'quasi-steady'``).
     incidence_deg : float
         Blade incidence, degrees (0: windmilling; 5: thrust case).
     n_speeds : int
@@ -204,15 +216,16 @@ def case(
     """
     from .studies.case import WhirlCase
 
+    aero = aero_model(aero)
     return WhirlCase(
         propeller=propeller(blade, incidence_deg=incidence_deg, flap_frequency_hz=flap_frequency_hz),
         structure=pylon(blade),
-        aero=v.choice("aero", aero, ("wagner", "quasi-steady")),
+        aero=aero,
         advance_ratio=ADVANCE_RATIO,
         density=density,
         rotor_speeds=tuple(sweep_rotor_speeds(n_speeds, start_factor=0.25)),
         band_hz=BAND_HZ,
         n_frequencies=N_FREQUENCIES,
         fit_options={"tol": 1e-5},
-        name=f"reference {blade}, {aero}" + (f", {incidence_deg:g} deg" if incidence_deg else ""),
+        name=f"reference {blade}, {aero.name}" + (f", {incidence_deg:g} deg" if incidence_deg else ""),
     )

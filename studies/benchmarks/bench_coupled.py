@@ -29,8 +29,8 @@ def median_time(fn, n: int) -> float:
 def bench_point(blade: str, rotor_speed: float, n_runs: int) -> dict:
     from whirlrom import CoupledSystem, fit_rom, houbolt_reed, identify
     from whirlrom import reference as ref
+    from whirlrom.coupling.nonlinear import CoupledPropellerModel
     from whirlrom.model import PropellerModel
-    from whirlrom.model.coupled import CoupledPropellerModel
     from whirlrom.solvers import g_method, pk_solve
     from whirlrom.solvers.cfrf import cfrf_modes
     from whirlrom.solvers.floquet import floquet_analysis

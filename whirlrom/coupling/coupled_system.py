@@ -33,6 +33,7 @@ import scipy.linalg
 from .. import _eigen
 from .. import _validation as v
 from .._eigen import damping_ratio as damping_ratio_of  # noqa: F401 - the former name, kept importable
+from .._eigen import whirl_ratio
 from ..hub_model import HubStateSpace
 from ..labels import HUB_DOFS, HUB_LOADS
 from ..propeller import OperatingPoint
@@ -189,39 +190,6 @@ def _own_operating_point(propeller) -> OperatingPoint | None:
 def _same_op(a: OperatingPoint, b: OperatingPoint) -> bool:
     return all(math.isclose(getattr(a, k), getattr(b, k), rel_tol=1e-12, abs_tol=1e-12)
                for k in ("airspeed", "rotor_speed", "density"))
-
-
-def whirl_ratio(theta, psi, eigenvalue) -> np.ndarray:
-    """Sense of whirl of hub rotations ``(theta, psi)`` of modes ``exp(eigenvalue t)``.
-
-    The real motion ``Re((theta, psi) e^{lambda t})`` of a mode with ``Im lambda > 0`` splits
-    into a circular component turning with the rotor (from +y towards +z, i.e. positive about
-    +x), of amplitude ``|theta + i psi|``, and one turning against it, ``|theta - i psi|``;
-    for ``Im lambda < 0`` the two swap. The ratio ``(fwd - bwd) / (fwd + bwd)`` is +1 for pure
-    forward whirl, -1 for pure backward whirl and 0 for planar motion (or no hub rotation).
-
-    Parameters
-    ----------
-    theta, psi : array_like, complex, shape (k,)
-        Hub pitch and yaw components of the mode shapes.
-    eigenvalue : array_like, complex, shape (k,)
-        Eigenvalues, 1/s.
-
-    Returns
-    -------
-    ndarray, shape (k,)
-    """
-    theta, psi = np.asarray(theta, complex), np.asarray(psi, complex)
-    lam = np.asarray(eigenvalue, complex)
-    fwd = np.abs(theta + 1j * psi)
-    bwd = np.abs(theta - 1j * psi)
-    fwd, bwd = np.where(lam.imag < 0, bwd, fwd), np.where(lam.imag < 0, fwd, bwd)
-    tot = fwd + bwd
-    out = np.zeros(np.broadcast(fwd, lam).shape)
-    ok = tot > 0
-    out[ok] = (fwd - bwd)[ok] / tot[ok]
-    out[lam.imag == 0] = 0.0  # aperiodic motion has no whirl sense
-    return out
 
 
 def participation(V: np.ndarray) -> np.ndarray:

@@ -564,7 +564,7 @@ def houbolt_reed(
             AssumptionWarning,
             stacklevel=2,
         )
-    if propeller.blade_model != "rigid":
+    if propeller.has_mass or propeller.blade.n_dofs:
         logger.info(
             "houbolt_reed: blade model %r treated as rigid and massless (aerodynamic loads only)",
             propeller.blade_model,

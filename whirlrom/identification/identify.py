@@ -389,7 +389,7 @@ def identify(
         "model": model.propeller,
         "model_repr": repr(model),
         "blade_model": model.propeller.blade_model,
-        "aero": model.aero,
+        "aero": model.aero.name,
         "excitation": excitation,
         "exponential_window": a,
         "settings": settings,

@@ -14,6 +14,7 @@ import casadi as ca
 import numpy as np
 
 from .. import _validation as v
+from ..aero.strip import AERO_SHORTHANDS, AeroModel, aero_model
 from ..hub_model import HubStateSpace
 from ..labels import HUB_DOFS, HUB_LOADS
 from ..propeller import OperatingPoint, Propeller
@@ -25,7 +26,7 @@ __all__ = ["PropellerModel", "TrimResult", "LinearPropeller", "SimulationResult"
 
 log = logging.getLogger(__name__)
 
-AERO_MODELS = ("wagner", "quasi-steady")
+AERO_MODELS = AERO_SHORTHANDS  # the shorthand strings; any whirlrom.aero.AeroModel is accepted
 INPUT_NAMES = HUB_DOFS + tuple(f"{d}_dot" for d in HUB_DOFS) + tuple(f"{d}_ddot" for d in HUB_DOFS)
 
 # Relative size of a pole's real part counted as unstable; Wagner lag poles sit at
@@ -48,8 +49,11 @@ class TrimResult:
     residual : float
         Max-norm of the state derivative at the solution.
     state_names : tuple of str
-        Names of ``states`` in the same order, ``"<type>[<blade>]"`` (e.g. ``"beta[0]"``);
-        empty if not recorded.
+        Names of ``states`` in the same order, ``"<type>[<blade>]"`` (e.g. ``"beta[0]"``), then
+        the rotor-level states; empty if not recorded.
+    coning : float
+        Steady out-of-plane blade angle reported by the blade model
+        (:meth:`whirlrom.blades.BladeModel.coning`), rad; 0 for rigid blades.
     """
 
     op: OperatingPoint
@@ -57,6 +61,7 @@ class TrimResult:
     hub_loads: np.ndarray
     residual: float
     state_names: tuple[str, ...] = ()
+    coning: float = 0.0
 
     @property
     def thrust(self) -> float:
@@ -72,13 +77,6 @@ class TrimResult:
     def power(self) -> float:
         """Shaft power absorbed, ``torque * Omega``, W."""
         return self.torque * self.op.rotor_speed
-
-    @property
-    def coning(self) -> float:
-        """Steady flap (coning) angle, rad; 0 for rigid blades."""
-        if self.state_names and self.state_names[0].startswith("beta["):
-            return float(self.states[0])
-        return 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -212,10 +210,18 @@ class PropellerModel:
     Parameters
     ----------
     propeller : Propeller
-        Geometry, aerodynamics and blade model.
-    aero : {'wagner', 'quasi-steady'}
-        Strip aerodynamics: R. T. Jones's two-state Wagner approximation (two lag states per
-        strip, time constants from the local relative speed) or quasi-steady.
+        Geometry, aerodynamics and blade model (``propeller.blade``).
+    aero : AeroModel or str
+        Strip aerodynamics: an :class:`~whirlrom.aero.AeroModel` such as
+        :class:`~whirlrom.aero.Wagner` (R. T. Jones's two-state approximation, two lag states
+        per strip, time constants from the local relative speed) or
+        :class:`~whirlrom.aero.QuasiSteady`; the strings ``'wagner'`` and ``'quasi-steady'``
+        are shorthands for them.
+
+    Attributes
+    ----------
+    aero : AeroModel
+        The aerodynamic model object.
 
     Notes
     -----
@@ -223,11 +229,11 @@ class PropellerModel:
     azimuth origin are parameters of the CasADi functions.
     """
 
-    def __init__(self, propeller: Propeller, aero: str = "wagner"):
+    def __init__(self, propeller: Propeller, aero: AeroModel | str = "wagner"):
         if not isinstance(propeller, Propeller):
             raise TypeError(f"propeller must be a whirlrom.Propeller, got {type(propeller).__name__}")
         self.propeller = propeller
-        self.aero = v.choice("aero", aero, AERO_MODELS)
+        self.aero: AeroModel = aero_model(aero)
         self.equations: PropellerEquations = build_equations(propeller, self.aero)
         self._build_numeric()
 
@@ -244,11 +250,36 @@ class PropellerModel:
 
     @property
     def n_states(self) -> int:
+        """Length of the state vector (per-blade states of all blades, then rotor states)."""
         return self.equations.n_states
 
     @property
     def state_names(self) -> tuple[str, ...]:
+        """Names of the states (blade coordinates): ``'<type>[<blade>]'``, then the rotor states."""
         return self.equations.state_names
+
+    @property
+    def multiblade_state_names(self) -> tuple[str, ...]:
+        """Names of the states in multi-blade coordinates (``'<type>_<coord>'``, then the rotor
+        states), the order of :meth:`linearize` and :meth:`to_multiblade`."""
+        eq = self.equations
+        return mbc.state_names(eq.state_types, eq.n_blades, eq.rotor_states)
+
+    def to_multiblade(self, azimuth: float) -> np.ndarray:
+        """``T^-1(psi)``: multi-blade states from blade-coordinate states at blade 0's azimuth.
+
+        Parameters
+        ----------
+        azimuth : float
+            Azimuth of blade 0, rad.
+
+        Returns
+        -------
+        ndarray, shape (n_states, n_states)
+            Identity on the rotor-level states.
+        """
+        eq = self.equations
+        return mbc.state_transform(eq.n_types, eq.n_blades, azimuth, eq.n_rotor, inverse=True)
 
     def _build_numeric(self):
         eq = self.equations
@@ -300,7 +331,9 @@ class PropellerModel:
         p = self._params(op)
         n = self.n_states
         if n:
-            x0 = self._rootfinder(np.zeros(n), p).full().ravel()
+            prop = self.propeller
+            guess = {**prop.blade.trim_guess(prop, op), **self.aero.trim_guess(prop, op)}
+            x0 = self._rootfinder(self.equations.state_vector(guess), p).full().ravel()
             resid = float(np.max(np.abs(self.equations.ode(x0, np.zeros(18), 0.0, p).full())))
             scale = max(1.0, float(np.max(np.abs(x0))))
             if not np.all(np.isfinite(x0)) or resid > 1e-8 * scale * max(1.0, op.rotor_speed):
@@ -311,7 +344,10 @@ class PropellerModel:
         else:
             x0, resid = np.zeros(0), 0.0
         F = self.equations.loads(x0, np.zeros(18), 0.0, p).full().ravel()
-        return TrimResult(op=op, states=x0, hub_loads=F, residual=resid, state_names=self.state_names)
+        coning = self.propeller.blade.coning(self.equations.blade_states(x0, 0)) if n else 0.0
+        return TrimResult(
+            op=op, states=x0, hub_loads=F, residual=resid, state_names=self.state_names, coning=float(coning)
+        )
 
     def _periodic_jacobians(self, trim: TrimResult, azimuth: float):
         p = self._params(trim.op, azimuth)
@@ -364,7 +400,7 @@ class PropellerModel:
                         f"multi-blade system matrix {name} depends on the azimuth; the rotor is not "
                         "isotropic in axisymmetric flow, use Floquet analysis"
                     )
-        names = tuple(f"{s}_{c}" for s in self.equations.state_types for c in mbc.coordinate_names(N))
+        names = self.multiblade_state_names
         lin = LinearPropeller(
             propeller=self.propeller,
             aero=self.aero,
@@ -390,9 +426,9 @@ class PropellerModel:
 
     def _transformed(self, trim: TrimResult, azimuth: float):
         A, B, C, D = self._periodic_jacobians(trim, azimuth)
-        nt = len(self.equations.state_types)
+        eq = self.equations
         Anr, Bnr, Cnr = mbc.transform_linear_system(
-            A, B, C, nt, self.propeller.n_blades, azimuth, trim.op.rotor_speed
+            A, B, C, eq.n_types, eq.n_blades, azimuth, trim.op.rotor_speed, eq.n_rotor
         )
         return Anr, Bnr, Cnr, D
 
@@ -422,7 +458,8 @@ class PropellerModel:
         t : array_like, shape (n_t,)
             Increasing output times, s; integration starts at ``t[0]``.
         x0 : array_like, optional
-            Initial blade states (type-major); the trim by default.
+            Initial states (blade coordinates, type-major, then the rotor-level states); the
+            trim by default.
         azimuth : float
             Azimuth origin, rad.
         rtol, atol : float

@@ -1,37 +1,47 @@
-"""Symbolic (CasADi) equations of an isolated propeller: kinematics, strip aerodynamics, blade
-dynamics and hub loads. No numbers are evaluated here; :mod:`whirlrom.model.propeller_model`
-turns these expressions into trim, linearisation and simulation.
+"""Symbolic (CasADi) equations of an isolated propeller, assembled from a blade model and an
+aerodynamic model. No numbers are evaluated here; :mod:`whirlrom.model.propeller_model` turns
+these expressions into trim, linearisation and simulation.
+
+Assembly
+--------
+For every blade ``k`` the blade model (:class:`whirlrom.blades.BladeModel`) places its strips
+as functions of its DOFs; the hub motion moves them; their velocities and accelerations follow
+by differentiation. The aerodynamic model (:class:`whirlrom.aero.AeroModel`) gives each strip's
+aerodynamic force and the rates of its strip states; the strips' lumped masses add their
+d'Alembert loads ``-m a``. The blade's equations (e.g. the hinge moment balance) are affine in
+its accelerations and are solved for them; the hub loads are the sums over all strips. Models
+with rotor-level states then receive the aerodynamic totals for those states' rates.
 
 Variables
 ---------
-``x``  blade states, *type-major*: ``x[i * N + k]`` is state type ``i`` of blade ``k``
-       (types: ``beta``, ``beta_dot`` for flap blades, then ``z1_j``, ``z2_j`` per strip ``j``
-       for Wagner aerodynamics). Type-major ordering makes the multi-blade transform a
-       Kronecker product.
+``x``  states: the per-blade block, *type-major* (``x[i * N + k]`` is state type ``i`` of blade
+       ``k``; types: the blade's coordinates and rates, e.g. ``beta``, ``beta_dot``, then the
+       aerodynamic strip states ``<name>_s<j>`` per strip ``j``, e.g. ``z1_s0, z2_s0, z1_s1, ...``),
+       followed by the aerodynamic model's rotor-level (fixed-frame) states. Type-major ordering
+       makes the multi-blade transform a Kronecker product.
 ``u``  hub motion and its derivatives ``(X, X', X'')`` (18), ``X = (x, y, z, phi, theta, psi)``.
 ``t``  time, s.
 ``p``  ``(V, Omega, rho, psi0)``: airspeed m/s, rotor speed rad/s, density kg/m^3 and the
        azimuth origin rad (blade k sits at ``psi_k = Omega t + psi0 + 2 pi k / N``).
 
-Conventions follow DESIGN.md section 2; loads are those the propeller exerts on the hub, in the
-non-rotating, undeflected hub axes, moments about the (displaced) hub centre.
+Loads are those the propeller exerts on the hub, in the non-rotating, undeflected hub axes,
+moments about the (displaced) hub centre (the conventions of the project's documentation).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from ..propeller import FlapBlade, Propeller
+from ..aero.strip import AeroModel, RotorLoads, StripFlow, aero_model
+from ..blades import BladeFrame, StripState
+from ..propeller import Propeller
 
-__all__ = ["WAGNER_JONES", "PropellerEquations", "build_equations", "rotation_matrix"]
-
-# R. T. Jones's two-state approximation of the Wagner function (DESIGN.md section 4):
-# phi(tau) = 1 - A1 exp(-b1 tau) - A2 exp(-b2 tau), tau = 2 W t / c
-WAGNER_JONES = (0.165, 0.335, 0.0455, 0.3)  # (A1, A2, b1, b2)
+__all__ = ["PropellerEquations", "build_equations", "rotation_matrix"]
 
 N_PARAMS = 4  # V, Omega, rho, psi0
 
@@ -40,34 +50,96 @@ N_PARAMS = 4  # V, Omega, rho, psi0
 class PropellerEquations:
     """CasADi functions of one propeller model.
 
-    Attributes
+    Parameters
     ----------
     ode : casadi.Function
         ``(x, u, t, p) -> x'``.
     loads : casadi.Function
         ``(x, u, t, p) -> F`` hub loads (6,), N and N m.
     state_types : tuple of str
-        Names of the per-blade state types (length ``n_types``).
+        Names of the per-blade state types (length ``n_types``): the blade's, then the
+        aerodynamic strip states.
     n_blades : int
+        Number of blades N.
+    rotor_states : tuple of str
+        Names of the rotor-level (fixed-frame) states after the per-blade block.
     """
 
     ode: ca.Function
     loads: ca.Function
     state_types: tuple[str, ...]
     n_blades: int
+    rotor_states: tuple[str, ...] = ()
+
+    @property
+    def n_types(self) -> int:
+        """Number of per-blade state types."""
+        return len(self.state_types)
+
+    @property
+    def n_rotor(self) -> int:
+        """Number of rotor-level states."""
+        return len(self.rotor_states)
 
     @property
     def n_states(self) -> int:
-        return len(self.state_types) * self.n_blades
+        """Length of the state vector, ``n_types N + n_rotor``."""
+        return len(self.state_types) * self.n_blades + len(self.rotor_states)
 
     @property
     def state_names(self) -> tuple[str, ...]:
-        return tuple(f"{s}[{k}]" for s in self.state_types for k in range(self.n_blades))
+        """``'<type>[<blade>]'`` type-major, then the rotor-level state names."""
+        return tuple(f"{s}[{k}]" for s in self.state_types for k in range(self.n_blades)) + self.rotor_states
+
+    def blade_states(self, x, k: int) -> dict[str, float]:
+        """The per-blade states of blade ``k`` in the state vector ``x``, by state type.
+
+        Parameters
+        ----------
+        x : array_like, shape (n_states,)
+            A state vector.
+        k : int
+            Blade number (0..N-1).
+        """
+        N = self.n_blades
+        return {s: x[i * N + k] for i, s in enumerate(self.state_types)}
+
+    def state_vector(self, values: Mapping[str, float]) -> np.ndarray:
+        """A state vector from values by per-blade type (same for every blade) or rotor-state name.
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            State types / rotor-state names to values; the others are 0.
+
+        Raises
+        ------
+        ValueError
+            For a name that is neither a state type nor a rotor state.
+        """
+        unknown = set(values) - set(self.state_types) - set(self.rotor_states)
+        if unknown:
+            raise ValueError(
+                f"unknown state names {sorted(unknown)}; valid are {self.state_types + self.rotor_states}"
+            )
+        N = self.n_blades
+        x = np.zeros(self.n_states)
+        for i, s in enumerate(self.state_types):
+            x[i * N : (i + 1) * N] = float(values.get(s, 0.0))
+        for i, s in enumerate(self.rotor_states):
+            x[len(self.state_types) * N + i] = float(values.get(s, 0.0))
+        return x
 
 
 def rotation_matrix(phi, theta, psi):
     """Hub rotation ``Rz(psi) Ry(theta) Rx(phi)`` (exact; the DOFs are small rotations, the
-    parametrisation only matters at second order)."""
+    parametrisation only matters at second order).
+
+    Parameters
+    ----------
+    phi, theta, psi : casadi.SX
+        Hub rotations about x, y and z, rad.
+    """
     cph, sph = ca.cos(phi), ca.sin(phi)
     cth, sth = ca.cos(theta), ca.sin(theta)
     cps, sps = ca.cos(psi), ca.sin(psi)
@@ -77,127 +149,185 @@ def rotation_matrix(phi, theta, psi):
     return Rz @ Ry @ Rx
 
 
-def build_equations(prop: Propeller, aero: str) -> PropellerEquations:
-    """Build the symbolic equations of ``prop`` with ``aero`` in {'wagner', 'quasi-steady'}."""
+def build_equations(prop: Propeller, aero: AeroModel | str) -> PropellerEquations:
+    """Build the symbolic equations of ``prop`` with the aerodynamic model ``aero``.
+
+    Parameters
+    ----------
+    prop : Propeller
+        Geometry and blade model (``prop.blade``).
+    aero : AeroModel or str
+        Aerodynamic model, or a shorthand of :func:`whirlrom.aero.aero_model`.
+
+    Returns
+    -------
+    PropellerEquations
+    """
+    aero = aero_model(aero)
+    blade = prop.blade
     N, Ns = prop.n_blades, prop.n_strips
-    flap = isinstance(prop.blade, FlapBlade)
-    wagner = aero == "wagner"
-    A1, A2, b1, b2 = WAGNER_JONES
+    n_q = blade.n_dofs
 
-    types: list[str] = []
-    if flap:
-        types += ["beta", "beta_dot"]
-    if wagner:
-        for j in range(Ns):
-            types += [f"z1_s{j}", f"z2_s{j}"]
-    nt = len(types)
+    blade_types = blade.state_types
+    aero_types = tuple(f"{s}_s{j}" for j in range(Ns) for s in aero.strip_states)
+    types = blade_types + aero_types
+    rotor_names = tuple(aero.rotor_states)
+    nt, nr = len(types), len(rotor_names)
+    if len(set(types)) != nt or len(set(rotor_names)) != nr or set(types) & set(rotor_names):
+        raise ValueError(f"state names must be distinct, got per-blade {types} and rotor {rotor_names}")
 
-    x = ca.SX.sym("x", nt * N)
+    x = ca.SX.sym("x", nt * N + nr)
     u = ca.SX.sym("u", 18)
     t = ca.SX.sym("t")
     p = ca.SX.sym("p", N_PARAMS)
     V, Om, rho, psi0 = p[0], p[1], p[2], p[3]
     X, Xd, Xdd = u[0:6], u[6:12], u[12:18]
+    x_rotor = x[nt * N :]
 
-    def xs(type_name: str, k: int):
-        return x[types.index(type_name) * N + k]
+    def xs(i: int, k: int):
+        return x[i * N + k]
 
     radii = prop.strip_radii
     chords = prop.chords
     pitch = prop.strip_pitch
     masses = prop.strip_masses if prop.has_mass else np.zeros(Ns)
-    dr = prop.strip_width
-    r_h = prop.hub_radius
-    a_lift = prop.lift_slope
-    cd = prop.drag_coefficient
+    geometry = dict(
+        width=prop.strip_width,
+        lift_slope=prop.lift_slope,
+        drag_coefficient=prop.drag_coefficient,
+        tip_radius=prop.tip_radius,
+    )
     e_x = ca.DM([1.0, 0.0, 0.0])
+    n_strip_states = len(aero.strip_states)
 
     R = rotation_matrix(X[3], X[4], X[5])
     Xt = X[0:3]
 
-    # Symbols for the flap accelerations: the flap equation is affine in them; they are
-    # solved for below and substituted into the inertial hub loads.
-    bdd = ca.SX.sym("beta_ddot", N) if flap else None
+    # Symbols for the blade accelerations: the blade equations are affine in them; they are
+    # solved for below and substituted into the inertial loads.
+    qdd_sym = ca.SX.sym("q_ddot", n_q * N)
 
     F_hub = ca.SX.zeros(3)
     M_hub = ca.SX.zeros(3)
+    F_aero = ca.SX.zeros(3)
+    M_aero = ca.SX.zeros(3)
     xdot = [None] * (nt * N)
-    flap_res = []
+    residuals = []
 
     for k in range(N):
         psi_k = Om * t + psi0 + 2.0 * math.pi * k / N
         e_r = ca.vertcat(0, ca.cos(psi_k), ca.sin(psi_k))
         e_t = ca.vertcat(0, -ca.sin(psi_k), ca.cos(psi_k))
-        if flap:
-            beta, beta_d = xs("beta", k), xs("beta_dot", k)
-            q = ca.vertcat(X, beta)
-            qd = ca.vertcat(Xd, beta_d)
-            qdd = ca.vertcat(Xdd, bdd[k])
-            span = ca.cos(beta) * e_r + ca.sin(beta) * e_x
-            n_loc = -ca.sin(beta) * e_r + ca.cos(beta) * e_x
+        qb = ca.vertcat(*[xs(i, k) for i in range(n_q)]) if n_q else ca.SX(0, 1)
+        qbd = ca.vertcat(*[xs(n_q + i, k) for i in range(n_q)]) if n_q else ca.SX(0, 1)
+        qbdd = qdd_sym[k * n_q : (k + 1) * n_q]
+        frame = BladeFrame(
+            index=k, azimuth=psi_k, e_r=e_r, e_t=e_t, q=qb, q_dot=qbd, q_ddot=qbdd,
+            hub_position=Xt, hub_rotation=R,
+        )
+        if n_q:
+            q, qd, qdd = ca.vertcat(X, qb), ca.vertcat(Xd, qbd), ca.vertcat(Xdd, qbdd)
         else:
             q, qd, qdd = X, Xd, Xdd
-            span, n_loc = e_r, e_x
-        n_vec = R @ n_loc
-        t_vec = R @ e_t
-        hinge_pt = Xt + R @ (r_h * e_r)
-        flap_moment = 0
-        for j in range(Ns):
-            if flap:
-                pos_loc = r_h * e_r + (radii[j] - r_h) * span
-            else:
-                pos_loc = radii[j] * e_r
-            P = Xt + R @ pos_loc
+        poses = blade.strip_poses(prop, frame)
+        if len(poses) != Ns:
+            raise ValueError(
+                f"{type(blade).__name__}.strip_poses returned {len(poses)} strips, expected {Ns}"
+            )
+        # section axes shared by several strips are rotated once (the poses keep them alive,
+        # so their ids stay unique while this blade is assembled)
+        rotated: dict[int, ca.SX] = {}
+        strips = []
+        for j, pose in enumerate(poses):
+            for vec in (pose.normal, pose.tangent):
+                if id(vec) not in rotated:
+                    rotated[id(vec)] = R @ vec
+            n_vec, t_vec = rotated[id(pose.normal)], rotated[id(pose.tangent)]
+            P = Xt + R @ pose.position
             vel = ca.jtimes(P, q, qd) + ca.jacobian(P, t)
             # relative to the air: the free stream is -V x in the hub frame
-            w = vel + V * e_x
-            u_n = ca.dot(w, n_vec)
-            u_t = ca.dot(w, t_vec)
-            W2 = u_n**2 + u_t**2
-            W = ca.sqrt(W2)
-            alpha_qs = pitch[j] - ca.atan2(u_n, u_t)
-            c = chords[j]
-            if wagner:
-                z1, z2 = xs(f"z1_s{j}", k), xs(f"z2_s{j}", k)
-                alpha_e = (1.0 - A1 - A2) * alpha_qs + z1 + z2
-                rate = 2.0 * W / c
-                xdot[types.index(f"z1_s{j}") * N + k] = rate * b1 * (A1 * alpha_qs - z1)
-                xdot[types.index(f"z2_s{j}") * N + k] = rate * b2 * (A2 * alpha_qs - z2)
-            else:
-                alpha_e = alpha_qs
-            # lift L (cos(phi) n - sin(phi) t) with cos(phi) = u_t / W, sin(phi) = u_n / W;
-            # written without 1/W so that it stays regular as W -> 0
-            f = 0.5 * rho * W * c * dr * (a_lift * alpha_e * (u_t * n_vec - u_n * t_vec))
-            if cd:
-                f = f - 0.5 * rho * W * c * dr * cd * (u_n * n_vec + u_t * t_vec)
+            flow = StripFlow(
+                velocity=vel + V * e_x, normal=n_vec, tangent=t_vec, azimuth=psi_k,
+                airspeed=V, rotor_speed=Om, density=rho, radius=float(radii[j]),
+                chord=float(chords[j]), pitch=float(pitch[j]), **geometry,
+            )
+            first = len(blade_types) + j * n_strip_states
+            z_strip = [xs(first + i, k) for i in range(n_strip_states)]
+            out = aero.strip_loads(flow, z_strip, x_rotor)
+            if len(out.rates) != n_strip_states:
+                raise ValueError(
+                    f"{type(aero).__name__}.strip_loads returned {len(out.rates)} rates for the "
+                    f"strip states {aero.strip_states}"
+                )
+            for i, rate in enumerate(out.rates):
+                xdot[(first + i) * N + k] = rate
+            f = out.force
+            if nr:
+                F_aero = F_aero + f
+                M_aero = M_aero + ca.cross(P - Xt, f)
             if masses[j] > 0:
                 acc = ca.jtimes(vel, q, qd) + ca.jtimes(vel, qd, qdd) + ca.jacobian(vel, t)
                 f = f - masses[j] * acc
             F_hub = F_hub + f
             M_hub = M_hub + ca.cross(P - Xt, f)
-            if flap:
-                flap_moment = flap_moment + ca.dot(ca.cross(P - hinge_pt, f), -t_vec)
-        if flap:
-            res = (
-                flap_moment
-                - prop.hinge_stiffness * xs("beta", k)
-                - prop.blade.hinge_damping * xs("beta_dot", k)
-            )
-            flap_res.append(res)
-            xdot[types.index("beta") * N + k] = xs("beta_dot", k)
+            strips.append(StripState(position=P, normal=n_vec, tangent=t_vec, force=f))
+        if n_q:
+            res = ca.vertcat(blade.equations(prop, frame, strips))
+            if res.numel() != n_q:
+                raise ValueError(
+                    f"{type(blade).__name__}.equations returned {res.numel()} residuals for the "
+                    f"DOFs {blade.dofs}"
+                )
+            residuals.append(res)
+            for i in range(n_q):
+                xdot[i * N + k] = qbd[i]
 
     loads = ca.vertcat(F_hub, M_hub)
-    if flap:
-        res = ca.vertcat(*flap_res)
-        # affine in beta_ddot, and each blade's equation holds only its own beta_ddot
-        J = ca.jacobian(res, bdd)
-        r0 = ca.substitute(res, bdd, ca.SX.zeros(N))
-        bdd_sol = -r0 / ca.diag(J)
-        loads = ca.substitute(loads, bdd, bdd_sol)
+    substitute = []
+    if n_q:
+        qdd_sol = _solve_accelerations(residuals, qdd_sym, n_q)
+        substitute = [qdd_sym, qdd_sol]
+        loads = ca.substitute(loads, qdd_sym, qdd_sol)
         for k in range(N):
-            xdot[types.index("beta_dot") * N + k] = bdd_sol[k]
-    xdot_expr = ca.vertcat(*xdot) if nt else ca.SX(0, 1)
+            for i in range(n_q):
+                xdot[(n_q + i) * N + k] = qdd_sol[k * n_q + i]
+    rates = ca.vertcat(*xdot) if nt else ca.SX(0, 1)
+    if nr:
+        rotor_loads = RotorLoads(
+            force=F_aero, moment=M_aero, hub_rotation=R, airspeed=V, rotor_speed=Om, density=rho
+        )
+        rotor_rates = ca.vertcat(aero.rotor_rates(rotor_loads, x_rotor))
+        if rotor_rates.numel() != nr:
+            raise ValueError(
+                f"{type(aero).__name__}.rotor_rates returned {rotor_rates.numel()} rates for {rotor_names}"
+            )
+        rates = ca.vertcat(rates, rotor_rates)
+    if substitute and rates.numel() > 2 * n_q * N and ca.depends_on(rates[2 * n_q * N :], qdd_sym):
+        # aerodynamic states driven by the blade accelerations (e.g. apparent mass)
+        rates = ca.vertcat(rates[: 2 * n_q * N], ca.substitute(rates[2 * n_q * N :], *substitute))
 
-    ode = ca.Function("propeller_ode", [x, u, t, p], [xdot_expr], ["x", "u", "t", "p"], ["xdot"])
+    ode = ca.Function("propeller_ode", [x, u, t, p], [rates], ["x", "u", "t", "p"], ["xdot"])
     load_fn = ca.Function("propeller_loads", [x, u, t, p], [loads], ["x", "u", "t", "p"], ["F"])
-    return PropellerEquations(ode=ode, loads=load_fn, state_types=tuple(types), n_blades=N)
+    return PropellerEquations(
+        ode=ode, loads=load_fn, state_types=types, n_blades=N, rotor_states=rotor_names
+    )
+
+
+def _solve_accelerations(residuals: list, qdd: ca.SX, n_q: int) -> ca.SX:
+    """Blade accelerations from the blade equations, which are affine in them.
+
+    Each blade's equations hold only its own accelerations (the hub motion is prescribed), so
+    the solve is blockwise: a division for one DOF per blade, a small dense solve otherwise.
+    """
+    sol = []
+    for k, res in enumerate(residuals):
+        own = qdd[k * n_q : (k + 1) * n_q]
+        others = ca.vertcat(qdd[: k * n_q], qdd[(k + 1) * n_q :])
+        if others.numel() and ca.depends_on(res, others):
+            raise ValueError(f"the equations of blade {k} depend on the accelerations of other blades")
+        J = ca.jacobian(res, own)
+        if ca.depends_on(J, own):
+            raise ValueError(f"the equations of blade {k} are not affine in its accelerations")
+        r0 = ca.substitute(res, own, ca.SX.zeros(n_q))
+        sol.append(-r0 / J if n_q == 1 else ca.solve(J, -r0))
+    return ca.vertcat(*sol)

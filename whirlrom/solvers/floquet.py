@@ -1,6 +1,6 @@
 """Floquet analysis of the coupled periodic system (the time-domain stability reference).
 
-The coupled model (:class:`~whirlrom.model.coupled.CoupledPropellerModel`) has blade states in
+The coupled model (:class:`~whirlrom.coupling.nonlinear.CoupledPropellerModel`) has blade states in
 blade coordinates, so its linearisation along the trim is periodic with the rotor period
 ``T = 2 pi / Omega``. The monodromy matrix ``Phi(T) = dz(T)/dz(0)`` comes from CVODES forward
 sensitivities of the nonlinear model (no linearisation by hand). Its eigenvalues ``mu`` give
@@ -22,7 +22,6 @@ import numpy as np
 
 from .. import _eigen
 from .. import _validation as v
-from ..model import mbc
 from ..propeller import OperatingPoint
 
 __all__ = ["FloquetResult", "floquet_analysis"]
@@ -137,17 +136,13 @@ def floquet_analysis(
     mu, U = np.linalg.eig(Phi_T)
     lam0 = (np.log(np.abs(mu)) + 1j * np.angle(mu)) / T
 
-    # fixed-frame transform of every sampled mode: structure states as they are, blade states
-    # in multi-blade coordinates at the sample's azimuth
+    # fixed-frame transform of every sampled mode: structure (and rotor-level) states as they
+    # are, blade states in multi-blade coordinates at the sample's azimuth
     n = coupled.n_dofs
-    N = coupled.propeller_model.propeller.n_blades
-    nt = len(coupled.propeller_model.equations.state_types)
     modes_t = S[:-1] @ U  # (n_s, nz, nz): Phi(t_i) u_j
     fixed = np.empty_like(modes_t)
     for i, ti in enumerate(grid[:-1]):
-        Tinv = np.kron(np.eye(nt), np.linalg.inv(mbc.coleman_matrix(N, Om * ti)))
-        fixed[i, : 2 * n] = modes_t[i, : 2 * n]
-        fixed[i, 2 * n :] = Tinv @ modes_t[i, 2 * n :]
+        fixed[i] = coupled.to_fixed_frame(Om * ti) @ modes_t[i]
     periodic = fixed * np.exp(-lam0[None, None, :] * grid[:-1, None, None])
     coeffs = np.fft.fft(periodic, axis=0) / n_samples  # coefficient of exp(+i k Omega t)
     k = np.fft.fftfreq(n_samples, d=1.0 / n_samples).astype(int)
@@ -168,9 +163,7 @@ def floquet_analysis(
     )
     from ..coupling.names import name_flap_modes
 
-    prop_names = tuple(
-        f"{s}_{c}" for s in coupled.propeller_model.equations.state_types for c in mbc.coordinate_names(N)
-    )
+    prop_names = coupled.propeller_model.multiblade_state_names
     labels = name_flap_modes(labels, lam, P, shapes, prop_names, offset=2 * n)
     return FloquetResult(
         op=op,

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .. import _validation as v
+from ..aero.strip import AeroModel, aero_model
 from ..propeller import OperatingPoint, Propeller
 from ..structure import check_structure
 
@@ -28,8 +29,9 @@ class WhirlCase:
     structure : Pylon2DOF or ModalStructure
         The structure coupled with the propeller model. When the propeller model carries the
         blades' inertia (blades with mass), the structure must not carry it again.
-    aero : {'wagner', 'quasi-steady'}
-        Strip aerodynamics of the propeller model.
+    aero : AeroModel or str
+        Strip aerodynamics of the propeller model (stored as the object; the shorthands
+        ``'wagner'`` and ``'quasi-steady'`` are accepted, see :func:`whirlrom.aero.aero_model`).
     advance_ratio : float
         ``V / (Omega R)``, constant along the sweep (the airspeed follows the rotor speed).
     density : float
@@ -52,7 +54,7 @@ class WhirlCase:
 
     propeller: Propeller
     structure: object
-    aero: str = "wagner"
+    aero: AeroModel | str = "wagner"
     advance_ratio: float = 0.0
     density: float = 1.225
     rotor_speeds: tuple[float, ...] = ()
@@ -67,7 +69,7 @@ class WhirlCase:
         if not isinstance(self.propeller, Propeller):
             raise TypeError(f"propeller must be a Propeller, got {type(self.propeller).__name__}")
         check_structure(self.structure)
-        v.choice("aero", self.aero, ("wagner", "quasi-steady"))
+        object.__setattr__(self, "aero", aero_model(self.aero))
         object.__setattr__(
             self, "advance_ratio", v.real_scalar("advance_ratio", self.advance_ratio, low=0.0, low_open=True)
         )
@@ -84,7 +86,13 @@ class WhirlCase:
             object.__setattr__(self, "identified_dofs", tuple(self.identified_dofs))
 
     def operating_point(self, rotor_speed: float) -> OperatingPoint:
-        """Point of the constant-advance-ratio line at ``rotor_speed`` (rad/s)."""
+        """Point of the constant-advance-ratio line at ``rotor_speed``.
+
+        Parameters
+        ----------
+        rotor_speed : float
+            Rotor speed Omega, rad/s (> 0).
+        """
         om = v.real_scalar("rotor_speed", rotor_speed, low=0.0, low_open=True)
         return OperatingPoint(
             airspeed=self.advance_ratio * om * self.propeller.tip_radius, rotor_speed=om, density=self.density

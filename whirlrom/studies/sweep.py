@@ -270,7 +270,7 @@ class SweepContext:
 
     @property
     def coupled_model(self):
-        from ..model.coupled import CoupledPropellerModel
+        from ..coupling.nonlinear import CoupledPropellerModel
 
         if self._coupled is None:
             self._coupled = CoupledPropellerModel(self.case.structure, self.model)
@@ -391,7 +391,7 @@ def solve_point(
 
             # the classical counterpart of the case's aerodynamics: Theodorsen-corrected for
             # Wagner, plain quasi-steady for a quasi-steady case (unless asked otherwise)
-            hr = houbolt_reed(case.propeller, op, theodorsen=options.get("theodorsen", case.aero == "wagner"))
+            hr = houbolt_reed(case.propeller, op, theodorsen=options.get("theodorsen", case.aero.unsteady))
             out = _from_modeset(CoupledSystem(case.rigid_structure, hr, op).modes())
         elif method == "rom":
             out = _from_modeset(CoupledSystem(case.structure, ctx.rom(rotor_speed), op).modes())
@@ -426,38 +426,16 @@ def solve_point(
             raise ValueError(f"unknown method {method!r}")
     finally:
         ctx.timings[method] += time.perf_counter() - t0
-    if method in ("rom", "cfrf") and case.propeller.blade_model == "flap":
-        out = _name_flap_modes_by_whirl(out, case.structure, case.propeller.tip_radius)
+    if method in ("rom", "cfrf") and hasattr(case.propeller.blade, "name_modes_by_hub_motion"):
+        out = _name_flap_modes_by_whirl(out, case.propeller.blade, case.structure, case.propeller.tip_radius)
     return out
 
 
-def _name_flap_modes_by_whirl(c: ModeCandidates, structure, radius: float, damping_max: float = 0.25):
-    """Name the lightly damped propeller modes of methods without blade states (rom, cfrf).
-
-    For flap blades these are the flap modes. The collective mode moves the hub only along
-    and about the spin axis (x, phi); a cyclic flap mode tilts and displaces it in its plane,
-    in the whirl sense of its tip-path plane (regressive: backward, progressive: forward;
-    see :mod:`whirlrom.coupling.names`). Rotations count with the tip radius ``radius`` (m)
-    when axial and in-plane hub motion are compared.
-    """
-    from ..coupling.coupled_system import whirl_ratio
-
-    Phi = np.asarray(structure.Phi, float)
-    X = Phi @ c.shapes  # hub motion of each mode (6, k)
-    scale = np.array([1.0, 1.0, 1.0, radius, radius, radius])[:, None]
-    Xs = np.abs(X) * scale
-    axial = np.linalg.norm(Xs[[0, 3]], axis=0)
-    in_plane = np.linalg.norm(Xs[[1, 2, 4, 5]], axis=0)
-    ratio = whirl_ratio(X[4], X[5], c.eigenvalues)
-    labels = list(c.labels)
-    for i, lab in enumerate(labels):
-        if lab == "propeller" and c.damping_ratio[i] < damping_max:
-            if axial[i] >= in_plane[i]:
-                labels[i] = "collective flap"
-            elif ratio[i] <= -0.05:
-                labels[i] = "regressive flap"
-            elif ratio[i] >= 0.05:
-                labels[i] = "progressive flap"
+def _name_flap_modes_by_whirl(c: ModeCandidates, blade, structure, radius: float):
+    """Name the propeller modes of methods without blade states (rom, cfrf) by the blade's
+    rule from the hub motion (:meth:`whirlrom.blades.FlapBlade.name_modes_by_hub_motion`)."""
+    X = np.asarray(structure.Phi, float) @ c.shapes  # hub motion of each mode (6, k)
+    labels = blade.name_modes_by_hub_motion(c.labels, c.eigenvalues, X, radius)
     return ModeCandidates(eigenvalues=c.eigenvalues, shapes=c.shapes, labels=tuple(labels))
 
 

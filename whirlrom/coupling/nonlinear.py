@@ -5,9 +5,10 @@ The structure (any object with ``M``, ``D(rotor_speed)``, ``K``, ``Phi`` and ``d
 
     M q'' + D(Omega) q' + K q = Phi^T F(x_b, X, X', X'', t),     X = Phi q,
 
-with the nonlinear propeller loads ``F`` of :mod:`whirlrom.model.symbolic` (blade states
-``x_b`` in blade coordinates, so the coupled system is periodic in time). The hub loads are
-affine in the hub acceleration (blade inertia), so ``q''`` is solved for exactly.
+with the nonlinear propeller loads ``F`` of :mod:`whirlrom.model.symbolic` (propeller states
+``x_b``: the per-blade states in blade coordinates, so the coupled system is periodic in time,
+then the aerodynamic model's rotor-level states, which live in the fixed frame). The hub loads
+are affine in the hub acceleration (blade inertia), so ``q''`` is solved for exactly.
 
 This is the independent time-domain reference of the coupled stability problem: Floquet
 analysis (:mod:`whirlrom.solvers.floquet`) linearises it along its periodic orbit by
@@ -24,11 +25,11 @@ import casadi as ca
 import numpy as np
 
 from .. import _validation as v
+from ..model.propeller_model import PropellerModel
+from ..model.symbolic import N_PARAMS
 from ..propeller import OperatingPoint
 from ..structure import check_structure
 from ..warnings import AssumptionWarning
-from .propeller_model import PropellerModel
-from .symbolic import N_PARAMS
 
 __all__ = ["CoupledPropellerModel", "CoupledTrim", "CoupledSimulation"]
 
@@ -40,12 +41,12 @@ class CoupledTrim:
     """Steady state of the coupled system: static structural deflection ``q`` under the steady
     hub loads, blade states of the propeller trim, all in one state vector ``z``.
 
-    Attributes
+    Parameters
     ----------
     op : OperatingPoint
         Flight condition trimmed at.
     z : ndarray, shape (2 n_dofs + n_blade_states,)
-        Coupled state ``(q, q', x_b)`` with ``q' = 0`` and the propeller trim's blade states.
+        Coupled state ``(q, q', x_b)`` with ``q' = 0`` and the propeller trim's states.
     q : ndarray, shape (n_dofs,)
         Static deflection solving ``K q = Phi^T F0`` (least squares if ``K`` is singular).
     hub_loads : ndarray, shape (6,)
@@ -62,14 +63,15 @@ class CoupledTrim:
 class CoupledSimulation:
     """Time histories of the coupled nonlinear model.
 
-    Attributes
+    Parameters
     ----------
     t : ndarray, shape (n_t,)
         Time, s.
     q, q_dot : ndarray, shape (n_t, n_dofs)
         Generalised coordinates and rates (deviation-free, absolute values).
     blade_states : ndarray, shape (n_t, n_blade_states)
-        Blade states (type-major, blade coordinates).
+        Propeller states (per-blade states type-major in blade coordinates, then the
+        rotor-level states).
     hub_motion : ndarray, shape (n_t, 6)
         ``X = Phi q`` (m, rad), columns in ``HUB_DOFS`` order.
     dofs : tuple of str
@@ -97,7 +99,8 @@ class CoupledPropellerModel:
     Notes
     -----
     State vector ``z = (q, q', x_b)``: ``n`` generalised coordinates, their rates, and the
-    propeller's blade states (type-major, blade coordinates).
+    propeller's states (per-blade states type-major in blade coordinates, then the rotor-level
+    states).
     """
 
     def __init__(self, structure, propeller_model: PropellerModel):
@@ -110,16 +113,46 @@ class CoupledPropellerModel:
 
     @property
     def n_dofs(self) -> int:
+        """Number of generalised coordinates of the structure."""
         return np.asarray(self.structure.M).shape[0]
 
     @property
     def n_states(self) -> int:
+        """Length of the coupled state ``(q, q', x_b)``."""
         return 2 * self.n_dofs + self.propeller_model.n_states
 
     @property
     def state_names(self) -> tuple[str, ...]:
+        """``q`` names, ``'<dof>_dot'`` rates, then the propeller's states (blade coordinates)."""
         dofs = tuple(self.structure.dofs)
         return dofs + tuple(f"{d}_dot" for d in dofs) + self.propeller_model.state_names
+
+    @property
+    def fixed_frame_state_names(self) -> tuple[str, ...]:
+        """Names of the states after :meth:`to_fixed_frame`: the propeller's in multi-blade
+        coordinates (``'beta_1c'``, ...; rotor-level states as they are)."""
+        dofs = tuple(self.structure.dofs)
+        return dofs + tuple(f"{d}_dot" for d in dofs) + self.propeller_model.multiblade_state_names
+
+    def to_fixed_frame(self, azimuth: float) -> np.ndarray:
+        """Transform of the coupled state to the fixed frame at blade 0's azimuth ``azimuth`` (rad).
+
+        Parameters
+        ----------
+        azimuth : float
+            Azimuth of blade 0, rad.
+
+        Returns
+        -------
+        ndarray, shape (n_states, n_states)
+            Identity on ``q``, ``q'`` and the rotor-level states, the inverse multi-blade
+            transform on the per-blade states.
+        """
+        n = 2 * self.n_dofs
+        T = np.zeros((self.n_states, self.n_states))
+        T[:n, :n] = np.eye(n)
+        T[n:, n:] = self.propeller_model.to_multiblade(azimuth)
+        return T
 
     def _structure_matrices(self):
         """``M, D0, G1, K, Phi`` with ``D(Omega) = D0 + Omega G1`` (checked to be affine)."""
@@ -169,7 +202,19 @@ class CoupledPropellerModel:
         return funcs
 
     def ode(self, op: OperatingPoint, azimuth: float = 0.0) -> ca.Function:
-        """``(z, t) -> z'`` at ``op`` (flight condition and azimuth origin fixed)."""
+        """``(z, t) -> z'`` at ``op`` (flight condition and azimuth origin fixed).
+
+        Parameters
+        ----------
+        op : OperatingPoint
+            Flight condition.
+        azimuth : float
+            Azimuth origin psi0, rad.
+
+        Returns
+        -------
+        casadi.Function
+        """
         p = self.propeller_model._params(op, azimuth)
         z = ca.SX.sym("z", self.n_states)
         t = ca.SX.sym("t")
@@ -255,6 +300,7 @@ class CoupledPropellerModel:
         Parameters
         ----------
         op : OperatingPoint
+            Flight condition.
         t : array_like, shape (n_t,)
             Increasing output times, s.
         q0, q_dot0 : array_like, shape (n_dofs,), optional
