@@ -29,7 +29,7 @@ def _idx(load, dof):
     return HUB_LOADS.index(load), HUB_DOFS.index(dof)
 
 
-def hand_derived_quasi_steady(prop, op, omega):
+def hand_derived_quasi_steady(prop, op, omega, lift_deficiency=None):
     """Quasi-steady strip-theory derivatives of rigid massless blades at windmilling.
 
     Derived by hand (first order in the hub DOFs, small rotation vector rho = (phi, theta, psi)):
@@ -47,31 +47,52 @@ def hand_derived_quasi_steady(prop, op, omega):
         My = -(N/2) k Omega r^2 q_s,  Mz = (N/2) k Omega r^2 q_c,
     q0 = Omega r x' - V r phi',  q_s = Omega r^2 theta' + V y' - V^2 psi,
     q_c = -Omega r^2 psi' - V z' - V^2 theta.
+
+    With ``lift_deficiency`` (a function of the reduced frequency ``k = w c / (2 W0)``, any
+    sign) the circulatory angle of attack is that of ``dalpha`` filtered in the rotating blade:
+    q0 at the hub frequency w, and the cyclic part ``q_s sin a + q_c cos a`` split into
+    ``exp(+i a)`` and ``exp(-i a)`` components seen by the blade at ``w + Omega`` and
+    ``w - Omega``. At windmilling (alpha0 = 0) nothing else is perturbed to first order.
     """
     V, Om, rho = op.airspeed, op.rotor_speed, op.density
     N = prop.n_blades
     H = np.zeros((len(omega), 6, 6), complex)
-    s = 1j * np.asarray(omega)
+    w = np.asarray(omega, float)
+    s = 1j * w
     for r, c in zip(prop.strip_radii, prop.chords, strict=True):
         W0 = math.hypot(V, Om * r)
         k = 0.5 * rho * c * prop.lift_slope * prop.strip_width / W0
+        if lift_deficiency is None:
+            C0 = Cp = Cm = np.ones_like(s)
+        else:
+            C0, Cp, Cm = (lift_deficiency(f * c / (2 * W0)) for f in (w, w + Om, w - Om))
         # coefficient rows of q0, q_s, q_c on (x, y, z, phi, theta, psi) with s for rates
+        zero = 0 * s
         q0 = {"x": Om * r * s, "phi": -V * r * s}
-        qs = {"theta": Om * r**2 * s, "y": V * s, "psi": -(V**2) + 0 * s}
-        qc = {"psi": -Om * r**2 * s, "z": -V * s, "theta": -(V**2) + 0 * s}
-        for dof, val in q0.items():
+        qs = {"theta": Om * r**2 * s, "y": V * s, "psi": -(V**2) + zero}
+        qc = {"psi": -Om * r**2 * s, "z": -V * s, "theta": -(V**2) + zero}
+        for dof in HUB_DOFS:
             j = HUB_DOFS.index(dof)
-            H[:, 0, j] += -N * k * Om * r * val
-            H[:, 3, j] += N * k * V * r * val
-        for dof, val in qs.items():
-            j = HUB_DOFS.index(dof)
-            H[:, 1, j] += -(N / 2) * k * V * val
-            H[:, 4, j] += -(N / 2) * k * Om * r**2 * val
-        for dof, val in qc.items():
-            j = HUB_DOFS.index(dof)
-            H[:, 2, j] += (N / 2) * k * V * val
-            H[:, 5, j] += (N / 2) * k * Om * r**2 * val
+            val0 = C0 * q0.get(dof, zero)
+            vs, vc = qs.get(dof, zero), qc.get(dof, zero)
+            a_plus, a_minus = Cp * (vc - 1j * vs) / 2, Cm * (vc + 1j * vs) / 2
+            val_c, val_s = a_plus + a_minus, 1j * (a_plus - a_minus)
+            H[:, 0, j] += -N * k * Om * r * val0
+            H[:, 3, j] += N * k * V * r * val0
+            H[:, 1, j] += -(N / 2) * k * V * val_s
+            H[:, 4, j] += -(N / 2) * k * Om * r**2 * val_s
+            H[:, 2, j] += (N / 2) * k * V * val_c
+            H[:, 5, j] += (N / 2) * k * Om * r**2 * val_c
     return H
+
+
+def jones_from_the_source(k):
+    """R. T. Jones's two-state approximation of Wagner's function as printed in the source,
+    phi(tau) = 1 - 0.165 exp(-0.0455 tau) - 0.335 exp(-0.3 tau) (R. T. Jones, "The unsteady lift
+    of a wing of finite aspect ratio", NACA Report 681, 1940), as a lift-deficiency function of
+    the reduced frequency k = w c / (2 W) (negative k for negative frequencies)."""
+    ik = 1j * np.asarray(k, float)
+    return 1.0 - 0.165 * ik / (ik + 0.0455) - 0.335 * ik / (ik + 0.3)
 
 
 @pytest.fixture(scope="module")
@@ -103,6 +124,70 @@ def test_quasi_steady_derivatives_equal_hand_derivation(qs_rigid, rotor_speed):
     assert (
         np.max(np.abs(H[:, np.ix_([0, 3], [1, 2, 4, 5])[0], np.ix_([0, 3], [1, 2, 4, 5])[1]])) < 1e-9 * scale
     )
+
+
+@pytest.mark.parametrize("rotor_speed", [None, 80.0])
+def test_wagner_derivatives_equal_hand_derivation_with_jones_lift_deficiency(rotor_speed):
+    """Independent paths for the Wagner strip model: the CasADi linearisation in multi-blade
+    coordinates against the hand derivation with R. T. Jones's lift deficiency, evaluated from
+    the constants as printed in NACA Report 681 (this pins the model's constants to the source:
+    b1 = 0.041 instead of 0.0455 moves an entry by 2e-2 of its size, 1e12 times the tolerance)."""
+    model = PropellerModel(ref.propeller("rigid"), aero=whirlrom.aero.Wagner())
+    op = ref.operating_point(rotor_speed)
+    H = model.linearize(op).transfer(OMEGA_TEST)
+    Hh = hand_derived_quasi_steady(model.propeller, op, OMEGA_TEST, lift_deficiency=jones_from_the_source)
+    entries = [(i, j) for i in (1, 2, 4, 5) for j in (IY, IZ, ITH, IPS)]
+    entries += [_idx("Fx", "x"), _idx("Fx", "phi"), _idx("Mx", "x"), _idx("Mx", "phi")]
+    scale = np.max(np.abs(Hh))
+    worst = 0.0
+    for i, j in entries:
+        ref_mag = np.max(np.abs(Hh[:, i, j]))
+        err = np.max(np.abs(H[:, i, j] - Hh[:, i, j]))
+        worst = max(worst, err / (ref_mag if ref_mag > 1e-6 * scale else scale))
+    # observed 4e-15 (nominal) and 8e-15 (80 rad/s): round-off of the strip sums and the
+    # state-space solve
+    assert worst < 3e-14, worst
+    # and the Wagner lag matters here: the quasi-steady derivation is off by more than 1 %
+    Hqs = hand_derived_quasi_steady(model.propeller, op, OMEGA_TEST)
+    assert np.max(np.abs(Hqs - Hh)) > 1e-2 * scale
+
+
+def test_jones_constants_defined_once_and_pinned_to_the_source():
+    """R. T. Jones (NACA Report 681, 1940): phi(tau) = 1 - 0.165 e^{-0.0455 tau} - 0.335 e^{-0.3 tau}.
+    The strip model's defaults, the lift-deficiency function and the indicial function all use the
+    one definition in whirlrom.aero."""
+    from whirlrom.aero import JONES_A1, JONES_A2, JONES_B1, JONES_B2, Wagner, wagner_jones
+
+    assert (JONES_A1, JONES_A2, JONES_B1, JONES_B2) == (0.165, 0.335, 0.0455, 0.3)
+    w = Wagner()
+    assert (w.a1, w.a2, w.b1, w.b2) == (0.165, 0.335, 0.0455, 0.3)
+    tau = np.array([0.0, 0.5, 3.0, 20.0, 200.0])
+    printed = 1 - 0.165 * np.exp(-0.0455 * tau) - 0.335 * np.exp(-0.3 * tau)
+    assert np.array_equal(wagner_jones(tau), printed)
+
+
+def test_aero_shorthands_resolve_to_model_objects():
+    from whirlrom.aero import AeroModel, QuasiSteady, Wagner, aero_model
+
+    assert aero_model("wagner") == Wagner() and aero_model("quasi-steady") == QuasiSteady()
+    w = Wagner()
+    assert aero_model(w) is w
+    assert hash(Wagner()) == hash(Wagner()) and Wagner() != Wagner(b1=0.041)
+    assert pickle.loads(pickle.dumps(Wagner(b1=0.041))) == Wagner(b1=0.041)
+    assert isinstance(PropellerModel(ref.propeller(), "wagner").aero, AeroModel)
+    assert Wagner().unsteady and not QuasiSteady().unsteady
+    with pytest.raises(ValueError, match="quasi-steady"):
+        aero_model("theodorsen")
+    with pytest.raises(TypeError, match="AeroModel"):
+        aero_model(3)
+    with pytest.raises(ValueError, match="b1"):
+        Wagner(b1=0.0)
+    # the string and the object build the same equations, bit for bit
+    op = ref.operating_point()
+    prop = ref.propeller("flap", incidence_deg=5.0)
+    H_str = PropellerModel(prop, "wagner").linearize(op).transfer(OMEGA_TEST)
+    H_obj = PropellerModel(prop, Wagner()).linearize(op).transfer(OMEGA_TEST)
+    assert np.array_equal(H_str, H_obj)
 
 
 def test_inertial_loads_of_rigid_blades_equal_closed_form():

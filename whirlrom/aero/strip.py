@@ -154,6 +154,8 @@ class RotorLoads:
         Rotation of the hub axes by the hub motion (disk axes in hub axes).
     airspeed, rotor_speed, density : casadi.SX
         Flight condition V (m/s), Omega (rad/s), rho (kg/m^3).
+    tip_radius : float
+        Tip radius R, m (e.g. to turn hub moments into forces).
     """
 
     force: ca.SX
@@ -162,6 +164,7 @@ class RotorLoads:
     airspeed: ca.SX
     rotor_speed: ca.SX
     density: ca.SX
+    tip_radius: float
 
 
 def strip_force(flow: StripFlow, alpha) -> ca.SX:

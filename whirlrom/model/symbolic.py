@@ -294,7 +294,8 @@ def build_equations(prop: Propeller, aero: AeroModel | str) -> PropellerEquation
     rates = ca.vertcat(*xdot) if nt else ca.SX(0, 1)
     if nr:
         rotor_loads = RotorLoads(
-            force=F_aero, moment=M_aero, hub_rotation=R, airspeed=V, rotor_speed=Om, density=rho
+            force=F_aero, moment=M_aero, hub_rotation=R, airspeed=V, rotor_speed=Om, density=rho,
+            tip_radius=prop.tip_radius,
         )
         rotor_rates = ca.vertcat(aero.rotor_rates(rotor_loads, x_rotor))
         if rotor_rates.numel() != nr:
