@@ -184,9 +184,10 @@ class Propeller:
     @property
     def hinge_stiffness(self) -> float:
         """Flap-hinge spring, N m/rad (flap blades only)."""
-        if not isinstance(self.blade, FlapBlade):
-            raise AttributeError("hinge_stiffness is defined for flap blades only")
-        return self.blade.spring_stiffness(self)
+        spring = getattr(self.blade, "spring_stiffness", None)
+        if spring is None:
+            raise AttributeError("hinge_stiffness is defined for blades with a flap spring (FlapBlade) only")
+        return spring(self)
 
     @property
     def solidity(self) -> float:
