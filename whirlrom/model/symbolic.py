@@ -317,18 +317,23 @@ def build_equations(prop: Propeller, aero: AeroModel | str) -> PropellerEquation
 def _solve_accelerations(residuals: list, qdd: ca.SX, n_q: int) -> ca.SX:
     """Blade accelerations from the blade equations, which are affine in them.
 
-    Each blade's equations hold only its own accelerations (the hub motion is prescribed), so
-    the solve is blockwise: a division for one DOF per blade, a small dense solve otherwise.
+    Each blade's equations hold only its own accelerations (the hub motion is prescribed; the
+    Jacobian's block-diagonal sparsity checks it), so the solve is blockwise: a division for
+    one DOF per blade, a small dense solve per blade otherwise.
     """
-    sol = []
-    for k, res in enumerate(residuals):
-        own = qdd[k * n_q : (k + 1) * n_q]
-        others = ca.vertcat(qdd[: k * n_q], qdd[(k + 1) * n_q :])
-        if others.numel() and ca.depends_on(res, others):
-            raise ValueError(f"the equations of blade {k} depend on the accelerations of other blades")
-        J = ca.jacobian(res, own)
-        if ca.depends_on(J, own):
-            raise ValueError(f"the equations of blade {k} are not affine in its accelerations")
-        r0 = ca.substitute(res, own, ca.SX.zeros(n_q))
-        sol.append(-r0 / J if n_q == 1 else ca.solve(J, -r0))
-    return ca.vertcat(*sol)
+    res = ca.vertcat(*residuals)
+    n_b = len(residuals)
+    J = ca.jacobian(res, qdd)
+    if ca.depends_on(J, qdd):
+        raise ValueError("the blade equations are not affine in the blade accelerations")
+    rows, cols = J.sparsity().get_triplet()
+    if any(r // n_q != c // n_q for r, c in zip(rows, cols, strict=True)):
+        raise ValueError("the equations of a blade depend on the accelerations of other blades")
+    r0 = ca.substitute(res, qdd, ca.SX.zeros(n_q * n_b))
+    if n_q == 1:
+        return -r0 / ca.diag(J)
+    blocks = []
+    for k in range(n_b):
+        sl = slice(k * n_q, (k + 1) * n_q)
+        blocks.append(ca.solve(J[sl, sl], -r0[sl]))
+    return ca.vertcat(*blocks)
