@@ -30,7 +30,7 @@ import pytest
 from scipy.optimize import brentq, linear_sum_assignment
 
 from whirlrom import reference as ref
-from whirlrom.aero import AeroModel, Wagner
+from whirlrom.aero import AeroModel, StripLoads, Wagner
 from whirlrom.blades import BladeModel, StripPose
 from whirlrom.coupling import CoupledSystem
 from whirlrom.coupling.nonlinear import CoupledPropellerModel
@@ -350,3 +350,51 @@ def test_flap_lag_blade_coupled_eigenvalues_equal_floquet():
     # observed 1.3e-13 (16 states: the monodromy integrates to near round-off)
     assert np.max(rel) < 5e-13, np.max(rel)
 
+
+
+# ------------------------------------------------------------------ the interface's guards
+@dataclass(frozen=True)
+class _BrokenFlapBlade(FlapLagBlade):
+    """Test-only: a flap-lag blade with one defect chosen by ``defect``."""
+
+    defect: str = ""
+
+    def strip_poses(self, propeller, frame):
+        poses = super().strip_poses(propeller, frame)
+        return poses[:-1] if self.defect == "strips" else poses
+
+    def equations(self, propeller, frame, strips):
+        res = super().equations(propeller, frame, strips)
+        return res + frame.q_ddot**2 if self.defect == "nonlinear" else res
+
+    def trim_guess(self, propeller, op):
+        return {"gamma": 0.1} if self.defect == "guess" else {}
+
+
+@dataclass(frozen=True)
+class _WrongRates(AeroModel):
+    """Test-only: declares two strip states but returns one rate."""
+
+    strip_states: ClassVar[tuple[str, ...]] = ("z1", "z2")
+
+    def strip_loads(self, flow, states, rotor_states):
+        return StripLoads(force=ca.SX.zeros(3), rates=(states[0],))
+
+
+@pytest.mark.parametrize(
+    "defect, message",
+    [
+        ("strips", "strip_poses returned 7 strips"),
+        ("nonlinear", "not affine"),
+        ("guess", "unknown state names"),
+    ],
+)
+def test_blade_interface_violations_are_reported(defect, message):
+    blade = _BrokenFlapBlade(mass_per_length=2.0, flap_stiffness=1e4, lag_stiffness=1e3, defect=defect)
+    with pytest.raises(ValueError, match=message):
+        PropellerModel(_propeller(blade), "quasi-steady").trim(ref.operating_point())
+
+
+def test_aero_interface_violations_are_reported():
+    with pytest.raises(ValueError, match="returned 1 rates"):
+        PropellerModel(_propeller(), _WrongRates())

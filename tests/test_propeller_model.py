@@ -422,6 +422,19 @@ def test_rpm_constructor_and_pickling():
     assert model.trim(op).thrust > 0
 
 
+def test_blade_records_of_earlier_files_still_load():
+    """The blade classes moved to whirlrom.blades; records tagged with their former module
+    (whirlrom.propeller, which re-exports them) load as the same values."""
+    from whirlrom.io import dataclass_from_dict, dataclass_to_dict
+
+    blade = whirlrom.FlapBlade(mass_per_length=2.0, flap_frequency_hz=30.0)
+    record = dataclass_to_dict(blade)
+    assert record["__dataclass__"] == "whirlrom.blades:FlapBlade"
+    old = {**record, "__dataclass__": "whirlrom.propeller:FlapBlade"}
+    assert dataclass_from_dict(old) == blade
+    assert whirlrom.propeller.RigidBlade is whirlrom.blades.RigidBlade
+
+
 def test_two_blades_rejected_by_linearize():
     prop = whirlrom.Propeller(n_blades=2, tip_radius=1.0, hub_radius=0.2, chord=0.2, design_advance_ratio=0.7)
     with pytest.raises(ValueError, match="N >= 3"):
