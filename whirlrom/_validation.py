@@ -72,6 +72,8 @@ def real_array(name: str, value, *, ndim=None, shape=None, finite=True, dtype=fl
 
 def omega_array(name: str, value) -> np.ndarray:
     """Angular frequencies in rad/s: 1-D, finite, real, non-empty."""
+    if np.iscomplexobj(value):
+        raise TypeError(f"{name} must be real angular frequencies (rad/s), got complex values")
     arr = real_array(name, np.atleast_1d(value), ndim=1)
     if arr.size == 0:
         raise ValueError(f"{name} must contain at least one frequency (rad/s), got an empty array")

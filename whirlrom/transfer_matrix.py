@@ -4,7 +4,8 @@ A :class:`TransferMatrix` holds ``H[k, i, j] = dF_i / dX_j`` at angular frequenc
 ``omega[k]`` (rad/s) with the load labels of its rows and the hub-DOF labels of its columns
 (DESIGN.md section 2), the operating point it belongs to and a provenance record (what model,
 which method, which settings, which whirlrom version). It is what identification produces,
-what fitting consumes, what the pk/g-methods interpolate, and what tests compare
+what fitting consumes, what the pk/g-methods interpolate (:meth:`TransferMatrix.transfer`),
+and what tests compare
 (:meth:`TransferMatrix.relative_error`, the metric of DESIGN.md section 5, rung 3).
 
 Interpolation
@@ -536,7 +537,39 @@ class TransferMatrix:
                 f"omega: a TransferMatrix with a single sample at {lo!r} rad/s cannot be "
                 "interpolated elsewhere"
             )
-        return self._spline(w)
+        H = self._spline(w)
+        # at a sample frequency the interpolant is the sample itself (the spline's end cubic
+        # reproduces the last sample only to round-off)
+        k = np.clip(np.searchsorted(self.omega, w), 0, self.n_freq - 1)
+        hit = self.omega[k] == w
+        H[hit] = self.H[k[hit]]
+        return H
+
+    def transfer(self, omega) -> np.ndarray:
+        """Frequency response ``H[n, n_out, n_in]`` at ``omega`` (rad/s), interpolated in the band.
+
+        The frequency-response protocol of the pk-, g- and cFRF solvers
+        (:class:`whirlrom.solvers.FrequencyResponse`): :meth:`at` without extrapolation, i.e.
+        the samples at the sample frequencies and the cubic spline between them.
+
+        Parameters
+        ----------
+        omega : float or array_like, shape (n,)
+            Angular frequencies, rad/s, inside :attr:`band`.
+
+        Raises
+        ------
+        ValueError
+            If a frequency lies outside :attr:`band`, or if the spectra are sampled off the
+            imaginary axis (``abscissa != 0``, exponential window: ``H(i omega)`` is not known;
+            fit a ROM with :func:`whirlrom.fit_rom`, which handles such samples).
+        """
+        if self.abscissa != 0.0:
+            raise ValueError(
+                f"these spectra are sampled at s = a + i omega with a = {self.abscissa:g} 1/s "
+                "(exponential window), not on the imaginary axis: H(i omega) is not available. "
+                "Fit a ROM (whirlrom.fit_rom handles a != 0) and use the ROM instead.")
+        return self.at(omega)
 
     def resample(self, omega, *, extrapolate: bool = False) -> TransferMatrix:
         """New :class:`TransferMatrix` on the grid ``omega`` (rad/s, strictly increasing),

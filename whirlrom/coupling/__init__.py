@@ -6,13 +6,13 @@ from .coupled_system import (
     LOAD_OF_DOF,
     CoupledSystem,
     HubConnection,
-    ModeSet,
     connect_hub,
     resolve_hub_model,
     whirl_ratio,
 )
+from .names import FlapModeNamer, mode_namer_for
 
 __all__ = [
-    "CoupledSystem", "ModeSet", "HubConnection", "connect_hub", "resolve_hub_model",
-    "LOAD_OF_DOF", "whirl_ratio",
+    "CoupledSystem", "HubConnection", "connect_hub", "resolve_hub_model",
+    "LOAD_OF_DOF", "whirl_ratio", "FlapModeNamer", "mode_namer_for",
 ]

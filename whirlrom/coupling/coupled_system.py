@@ -6,7 +6,10 @@ The structure obeys ``M q'' + (D + G(Omega)) q' + K q = Phi^T F`` with hub motio
 
     x' = A x + B0 X + B1 X' + B2 X'',     F = C x + D0 X + D1 X' + D2 X''.
 
-Only the hub DOFs the propeller model has are connected, by label (see :func:`connect_hub`).
+Only the hub DOFs the propeller model has are connected, by label (see :func:`connect_hub`);
+inputs and outputs with other labels (e.g. a control input ``pitch_1c``) pass through: such an
+input is held at zero in the free problem (an input of :meth:`CoupledSystem.to_control`), such
+an output loads nothing.
 With ``Phi_in`` (rows of Phi for the model's inputs) and ``Phi_out`` (rows for the DOFs
 matching the model's outputs, x<->Fx, ..., psi<->Mz), the hub acceleration feed-through is
 eliminated exactly:
@@ -20,7 +23,6 @@ which gives the real first-order system ``z' = S z`` in ``z = (q, q', x)``.
 
 from __future__ import annotations
 
-import inspect
 import logging
 import math
 import warnings
@@ -32,15 +34,15 @@ import scipy.linalg
 
 from .. import _eigen
 from .. import _validation as v
-from .._eigen import damping_ratio as damping_ratio_of  # noqa: F401 - the former name, kept importable
 from ..hub_model import HubStateSpace
 from ..labels import HUB_DOFS, HUB_LOADS
+from ..modes import Modes
 from ..propeller import OperatingPoint
 from ..structure.modal import check_structure, equivalent_viscous_damping
 from ..warnings import AssumptionWarning
 
 __all__ = [
-    "CoupledSystem", "ModeSet", "HubConnection", "connect_hub", "resolve_hub_model",
+    "CoupledSystem", "HubConnection", "connect_hub", "resolve_hub_model",
     "LOAD_OF_DOF", "whirl_ratio",
 ]
 
@@ -64,23 +66,46 @@ class HubConnection:
     Attributes
     ----------
     inputs : tuple of str
-        Hub DOF labels of the model's inputs (``m``).
+        Labels of the model's inputs (``m``).
     outputs : tuple of str
-        Load labels of the model's outputs (``p``).
+        Labels of the model's outputs (``p``).
     phi_in : ndarray, shape (m, n)
-        ``X_in = phi_in q``: the model's input motion per unit generalised coordinate.
+        ``X_in = phi_in q``: the model's input motion per unit generalised coordinate (zero
+        rows for inputs that are not hub DOFs: they pass through, held at zero here).
     phi_out : ndarray, shape (p, n)
         Generalised force ``Q = phi_out^T F_out`` (row of the DOF conjugate to each load;
-        zero for loads whose DOF the structure does not move).
+        zero for loads whose DOF the structure does not move and for outputs that are not
+        hub loads).
+    passthrough_inputs : tuple of str
+        Inputs that are not hub DOFs (e.g. control inputs), in model order.
+    passthrough_outputs : tuple of str
+        Outputs that are not hub loads, in model order.
     """
 
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
     phi_in: np.ndarray
     phi_out: np.ndarray
+    passthrough_inputs: tuple[str, ...] = ()
+    passthrough_outputs: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "phi_in", v.frozen_array(self.phi_in))
+        object.__setattr__(self, "phi_out", v.frozen_array(self.phi_out))
 
     def generalised(self, H: np.ndarray) -> np.ndarray:
-        """``Q = phi_out^T H phi_in`` for ``H[..., p, m]`` -> ``Q[..., n, n]``."""
+        """``Q = phi_out^T H phi_in``.
+
+        Parameters
+        ----------
+        H : ndarray, shape (..., p, m)
+            Transfer matrices of the model.
+
+        Returns
+        -------
+        ndarray, shape (..., n, n)
+            Generalised aerodynamic matrices.
+        """
         return np.einsum("pi,...pm,mj->...ij", self.phi_out, H, self.phi_in)
 
 
@@ -90,15 +115,16 @@ def connect_hub(Phi: np.ndarray, inputs, outputs, *, model: str = "propeller mod
     Every hub DOF that the structure moves (nonzero row of ``Phi``) must be an input of the
     model, and its conjugate load must be an output. Hub DOFs absent from the model are
     allowed only if the structure does not move them (their rows of ``Phi`` are exactly zero).
+    Inputs and outputs with other labels pass through (zero rows of ``phi_in``/``phi_out``).
 
     Parameters
     ----------
     Phi : ndarray, shape (6, n)
         Hub mode shapes, rows in ``HUB_DOFS`` order.
     inputs : sequence of str
-        Hub DOF labels of the model's inputs.
+        Labels of the model's inputs.
     outputs : sequence of str
-        Load labels of the model's outputs.
+        Labels of the model's outputs.
     model : str
         Name of the model, used in error messages.
 
@@ -113,13 +139,6 @@ def connect_hub(Phi: np.ndarray, inputs, outputs, *, model: str = "propeller mod
     """
     Phi = np.asarray(Phi, dtype=float)
     inputs, outputs = tuple(inputs), tuple(outputs)
-    bad_in = [lab for lab in inputs if lab not in HUB_DOFS]
-    bad_out = [lab for lab in outputs if lab not in HUB_LOADS]
-    if bad_in or bad_out:
-        raise ValueError(
-            f"{model}: unknown labels {bad_in + bad_out}; inputs must be hub DOFs {HUB_DOFS} "
-            f"and outputs hub loads {HUB_LOADS}"
-        )
     moved = [dof for i, dof in enumerate(HUB_DOFS) if np.any(Phi[i] != 0.0)]
     missing_in = [dof for dof in moved if dof not in inputs]
     missing_out = [LOAD_OF_DOF[dof] for dof in moved if LOAD_OF_DOF[dof] not in outputs]
@@ -135,19 +154,29 @@ def connect_hub(Phi: np.ndarray, inputs, outputs, *, model: str = "propeller mod
             "corresponding rows of Phi if the structure really does not move them."
         )
     row = {dof: i for i, dof in enumerate(HUB_DOFS)}
-    phi_in = np.array([Phi[row[dof]] for dof in inputs]).reshape(len(inputs), Phi.shape[1])
-    phi_out = np.array([Phi[row[DOF_OF_LOAD[load]]] for load in outputs]).reshape(
-        len(outputs), Phi.shape[1])
-    return HubConnection(inputs=inputs, outputs=outputs, phi_in=phi_in, phi_out=phi_out)
+    n = Phi.shape[1]
+    zero = np.zeros(n)
+    phi_in = np.array([Phi[row[dof]] if dof in row else zero for dof in inputs]).reshape(len(inputs), n)
+    phi_out = np.array([Phi[row[DOF_OF_LOAD[load]]] if load in DOF_OF_LOAD else zero
+                        for load in outputs]).reshape(len(outputs), n)
+    return HubConnection(inputs=inputs, outputs=outputs, phi_in=phi_in, phi_out=phi_out,
+                         passthrough_inputs=tuple(lab for lab in inputs if lab not in row),
+                         passthrough_outputs=tuple(lab for lab in outputs if lab not in DOF_OF_LOAD))
 
 
-def resolve_hub_model(propeller, op: OperatingPoint | None = None) -> HubStateSpace:
-    """The :class:`HubStateSpace` of ``propeller``.
+def resolve_hub_model(propeller) -> HubStateSpace:
+    """The :class:`HubStateSpace` of a hub model.
 
-    ``propeller`` is a ``HubStateSpace`` or any object with a ``hub_state_space`` method. The
-    method is called with the operating point when it takes an ``op`` (or
-    ``operating_point``) argument or a required positional argument, and without arguments
-    otherwise.
+    Parameters
+    ----------
+    propeller : HubStateSpace or object
+        A ``HubStateSpace`` (also its subclasses, e.g. ``LinearPropeller``) or any object whose
+        ``hub_state_space()`` returns one (e.g. ``PropellerROM``, ``HouboltReedDerivatives``).
+
+    Raises
+    ------
+    TypeError
+        For anything else.
     """
     if isinstance(propeller, HubStateSpace):
         return propeller
@@ -157,19 +186,7 @@ def resolve_hub_model(propeller, op: OperatingPoint | None = None) -> HubStateSp
             "propeller must be a whirlrom.hub_model.HubStateSpace or provide a method "
             f"hub_state_space(), got {type(propeller).__name__}"
         )
-    try:
-        params = inspect.signature(method).parameters
-    except (TypeError, ValueError):  # builtins without a signature
-        params = {}
-    if "op" in params:
-        hub = method(op=op)
-    elif "operating_point" in params:
-        hub = method(operating_point=op)
-    elif any(p.default is inspect.Parameter.empty
-             and p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) for p in params.values()):
-        hub = method(op)
-    else:
-        hub = method()
+    hub = method()
     if not isinstance(hub, HubStateSpace):
         raise TypeError(
             f"{type(propeller).__name__}.hub_state_space() must return a HubStateSpace, got "
@@ -282,63 +299,6 @@ def label_modes(eigenvalues, P, dofs, hub_rotation, *, whirl_labels: bool) -> tu
 
 
 @dataclass(frozen=True, eq=False)
-class ModeSet:
-    """A selection of coupled modes (one per complex-conjugate pair).
-
-    Attributes
-    ----------
-    eigenvalues : ndarray, complex, shape (k,)
-        Eigenvalues ``lambda``, 1/s (``Im >= 0`` representatives).
-    frequency_hz : ndarray, shape (k,)
-        Damped frequency ``|Im lambda| / (2 pi)``, Hz.
-    damping_ratio : ndarray, shape (k,)
-        ``zeta = -Re lambda / |lambda|`` (positive = stable).
-    labels : tuple of str
-        Mode names (see :attr:`CoupledSystem.mode_labels`).
-    shapes : ndarray, complex, shape (n_dofs, k)
-        Structural part ``q`` of the eigenvectors, scaled so that the largest component is 1.
-    whirl_ratio : ndarray, shape (k,)
-        See :func:`whirl_ratio`.
-    structural_participation : ndarray, shape (k,)
-        Share of the structural states (q, q') in the mode's participation factors, 0..1.
-    indices : ndarray of int, shape (k,)
-        Positions in :attr:`CoupledSystem.eigenvalues`.
-    """
-
-    eigenvalues: np.ndarray
-    frequency_hz: np.ndarray
-    damping_ratio: np.ndarray
-    labels: tuple[str, ...]
-    shapes: np.ndarray
-    whirl_ratio: np.ndarray
-    structural_participation: np.ndarray
-    indices: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.eigenvalues)
-
-    @property
-    def omega(self) -> np.ndarray:
-        """Damped angular frequency ``|Im lambda|``, rad/s."""
-        return np.abs(self.eigenvalues.imag)
-
-    def by_label(self, label: str) -> ModeSet:
-        """Modes whose label equals ``label``."""
-        keep = np.array([lab == label for lab in self.labels], bool)
-        return self._take(np.flatnonzero(keep))
-
-    def _take(self, idx) -> ModeSet:
-        idx = np.asarray(idx, int)
-        return ModeSet(
-            eigenvalues=self.eigenvalues[idx], frequency_hz=self.frequency_hz[idx],
-            damping_ratio=self.damping_ratio[idx], labels=tuple(self.labels[i] for i in idx),
-            shapes=self.shapes[:, idx], whirl_ratio=self.whirl_ratio[idx],
-            structural_participation=self.structural_participation[idx],
-            indices=self.indices[idx],
-        )
-
-
-@dataclass(frozen=True, eq=False)
 class CoupledSystem(_eigen.EigenvalueMeasures):
     """A structure coupled with a linear propeller hub model at one operating point.
 
@@ -352,8 +312,7 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
         means no propeller loads (structure in vacuo). Its labels are checked against the
         hub DOFs the structure moves (:func:`connect_hub`).
     op : OperatingPoint or None
-        Operating point; its ``rotor_speed`` (rad/s) sets the gyroscopic matrix ``G(Omega)``
-        and is passed to ``propeller.hub_state_space(op)`` when that method takes it.
+        Operating point; its ``rotor_speed`` (rad/s) sets the gyroscopic matrix ``G(Omega)``.
         ``None``: the propeller's own ``op`` / ``operating_point`` (e.g. a linearised
         propeller). When both exist and differ, an ``AssumptionWarning`` is issued.
     hysteretic : {'viscous', 'ignore'}
@@ -372,7 +331,8 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
 
     Notes
     -----
-    Eigen-solutions are computed on first use and cached (the object is immutable).
+    Eigen-solutions are computed on first use and cached (the object is immutable; every
+    array it returns is read-only).
 
     Mode labels (:attr:`mode_labels`), applied to every eigenvalue:
 
@@ -384,7 +344,15 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
       rotation part ``(theta, psi) = Phi[4:6] q`` of the eigenvector, relative to the rotor
       spin about +x, when ``|ratio| >= 0.05``;
     * otherwise the name of the dominant structural DOF (largest participation of ``q_i`` and
-      ``q_i'``), with the suffix ``' (aperiodic)'`` for real eigenvalues.
+      ``q_i'``), with the suffix ``' (aperiodic)'`` for real eigenvalues;
+    * then the hub model's ``mode_namer`` (when it has one that is not None) renames modes
+      from their state content: ``namer.name_modes(labels, eigenvalues, participation,
+      shapes, state_names, offset)`` with the labels above (N), the eigenvalues (N), the
+      participation factors (N, N) and right eigenvectors (N, N) of all coupled states
+      (rows ``q``, ``q'``, then the hub model's states), ``state_names`` = ``hub.states`` and
+      ``offset = 2 n_dofs`` (the row of the first hub-model state); it returns the N new
+      labels. The exact linearised propeller names its flap modes this way
+      (:func:`whirlrom.coupling.names.mode_namer_for`).
     """
 
     structure: object
@@ -418,7 +386,7 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
         if self.propeller is None:
             hub, conn = None, None
         else:
-            hub = resolve_hub_model(self.propeller, self.op)
+            hub = resolve_hub_model(self.propeller)
             conn = connect_hub(Phi, hub.inputs, hub.outputs)
         object.__setattr__(self, "hub", hub)
         object.__setattr__(self, "connection", conn)
@@ -486,22 +454,23 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
 
     @cached_property
     def state_matrix(self) -> np.ndarray:
-        """Real first-order matrix ``S`` of ``z = (q, q', x)``, ``z' = S z``, 1/s, (N, N)."""
+        """Real first-order matrix ``S`` of ``z = (q, q', x)``, ``z' = S z``, 1/s, (N, N),
+        read-only."""
         M_eff, K_eff, D_eff, PC, Pi, hub = self._blocks
         n = M_eff.shape[0]
         Aq = -np.linalg.solve(M_eff, K_eff)
         Av = -np.linalg.solve(M_eff, D_eff)
         Z, eye = np.zeros((n, n)), np.eye(n)
         if hub is None or hub.n_states == 0:
-            return np.block([[Z, eye], [Aq, Av]])
+            return v.frozen_array(np.block([[Z, eye], [Aq, Av]]), copy=False)
         nx = hub.n_states
         Ax = np.linalg.solve(M_eff, PC)
         B0, B1, B2 = (hub.B[k] @ Pi for k in range(3))
-        return np.block([
+        return v.frozen_array(np.block([
             [Z, eye, np.zeros((n, nx))],
             [Aq, Av, Ax],
             [B0 + B2 @ Aq, B1 + B2 @ Av, hub.A + B2 @ Ax],
-        ])
+        ]), copy=False)
 
     def _input_matrix(self) -> np.ndarray:
         """State derivative per unit external generalised force, (N, n)."""
@@ -521,11 +490,12 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
         order = np.lexsort((lam.real, -lam.imag, np.abs(lam.imag)))
         lam, V = lam[order], V[:, order]
         P = participation(V)
-        return lam, V, P
+        return (v.frozen_array(lam, complex, copy=False), v.frozen_array(V, complex, copy=False),
+                v.frozen_array(P, float, copy=False))
 
     @property
     def eigenvalues(self) -> np.ndarray:
-        """All eigenvalues of :attr:`state_matrix`, 1/s, complex, shape (N,).
+        """All eigenvalues of :attr:`state_matrix`, 1/s, complex, shape (N,), read-only.
 
         Display order: ascending ``|Im|``, the ``Im > 0`` member of each pair first, then
         ascending real part. Do not rely on the order to identify modes across operating
@@ -535,55 +505,74 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
 
     @property
     def eigenvectors(self) -> np.ndarray:
-        """Right eigenvectors (columns, unit 2-norm) matching :attr:`eigenvalues`, (N, N)."""
+        """Right eigenvectors of the coupled states (columns, unit 2-norm) matching
+        :attr:`eigenvalues`, (N, N), read-only."""
         return self._eig[1]
 
     @property
-    def structural_participation(self) -> np.ndarray:
-        """Share of the structural states (q, q') in each mode's participation, shape (N,)."""
-        return self._eig[2][: 2 * self.n_dofs].sum(axis=0)
+    def participation_factors(self) -> np.ndarray:
+        """Normalised participation factors ``|v_ki w_ik|`` of state k in mode i, (N, N)
+        (columns sum to 1), read-only."""
+        return self._eig[2]
 
-    @property
-    def mode_shapes(self) -> np.ndarray:
+    @cached_property
+    def participation(self) -> np.ndarray:
+        """Share of the structural states (q, q') in each mode's participation, shape (N,)."""
+        return v.frozen_array(self._eig[2][: 2 * self.n_dofs].sum(axis=0), copy=False)
+
+    @cached_property
+    def shapes(self) -> np.ndarray:
         """Structural part ``q`` of each eigenvector, largest component 1, (n_dofs, N)."""
         q = self.eigenvectors[: self.n_dofs]
         k = np.argmax(np.abs(q), axis=0)
         ref = q[k, np.arange(q.shape[1])]
         ref = np.where(np.abs(ref) > 0, ref, 1.0)
-        return q / ref
+        return v.frozen_array(q / ref, complex, copy=False)
 
-    @property
+    @cached_property
     def hub_shapes(self) -> np.ndarray:
-        """Hub motion ``X = Phi q`` of each eigenvector (same scaling as
-        :attr:`mode_shapes`), rows in ``HUB_DOFS`` order, (6, N)."""
-        return np.asarray(self.structure.Phi, float) @ self.mode_shapes
+        """Hub motion ``X = Phi q`` of each eigenvector (same scaling as :attr:`shapes`),
+        rows in ``HUB_DOFS`` order, (6, N)."""
+        return v.frozen_array(np.asarray(self.structure.Phi, float) @ self.shapes, complex, copy=False)
 
-    @property
+    @cached_property
     def whirl_ratio(self) -> np.ndarray:
         """:func:`whirl_ratio` of the hub rotations of every eigenvector, shape (N,)."""
         X = self.hub_shapes
-        return whirl_ratio(X[4], X[5], self.eigenvalues)
+        return v.frozen_array(whirl_ratio(X[4], X[5], self.eigenvalues), copy=False)
 
     @cached_property
     def mode_labels(self) -> tuple[str, ...]:
         """Name of every mode (rule in the class notes), matching :attr:`eigenvalues`."""
         X = self.hub_shapes
-        return label_modes(self.eigenvalues, self._eig[2], self.dofs, X[4:6],
-                           whirl_labels=bool(getattr(self.structure, "whirl_labels", False)))
+        labels = label_modes(self.eigenvalues, self._eig[2], self.dofs, X[4:6],
+                             whirl_labels=bool(getattr(self.structure, "whirl_labels", False)))
+        namer = getattr(self.hub, "mode_namer", None)
+        if namer is not None:
+            labels = tuple(namer.name_modes(labels, self.eigenvalues, self._eig[2], self.eigenvectors,
+                                            self.hub.states, 2 * self.n_dofs))
+            if len(labels) != self.eigenvalues.size:
+                raise ValueError(f"{type(namer).__name__}.name_modes returned {len(labels)} labels for "
+                                 f"{self.eigenvalues.size} modes")
+        return labels
 
-    def modes(self, *, upper: bool = True) -> ModeSet:
-        """All modes as a :class:`ModeSet`; with ``upper`` only ``Im lambda >= 0``."""
+    def modes(self, *, upper: bool = True) -> Modes:
+        """All modes as :class:`~whirlrom.modes.Modes` (``method='state space'``).
+
+        Parameters
+        ----------
+        upper : bool
+            Keep only ``Im lambda >= 0`` (one eigenvalue per complex-conjugate pair).
+        """
         lam = self.eigenvalues
         idx = np.flatnonzero(lam.imag >= 0) if upper else np.arange(lam.size)
-        return ModeSet(
-            eigenvalues=lam[idx], frequency_hz=self.frequency_hz[idx],
-            damping_ratio=self.damping_ratio[idx],
-            labels=tuple(self.mode_labels[i] for i in idx),
-            shapes=self.mode_shapes[:, idx], whirl_ratio=self.whirl_ratio[idx],
-            structural_participation=self.structural_participation[idx], indices=idx,
+        return Modes(
+            eigenvalues=lam[idx], shapes=self.shapes[:, idx],
+            labels=tuple(self.mode_labels[i] for i in idx), participation=self.participation[idx],
+            whirl_ratio=self.whirl_ratio[idx], indices=idx, dofs=self.dofs, method="state space",
         )
 
-    def structural_modes(self, *, upper: bool = True, min_participation: float = 0.5) -> ModeSet:
+    def structural_modes(self, *, upper: bool = True, min_participation: float = 0.5) -> Modes:
         """Structure-dominated modes (``Im lambda >= 0`` with ``upper``).
 
         Parameters
@@ -593,14 +582,11 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
         min_participation : float
             Minimum share of the structural states in the participation factors (0..1).
         """
-        mp = v.real_scalar("min_participation", min_participation, low=0.0, high=1.0)
-        ms = self.modes(upper=upper)
-        return ms._take(np.flatnonzero(ms.structural_participation >= mp))
+        return self.modes(upper=upper).structural(min_participation)
 
-    def critical_mode(self) -> ModeSet:
-        """The structural mode with the smallest damping ratio (length-1 ModeSet)."""
-        ms = self.structural_modes()
-        return ms._take([int(np.argmin(ms.damping_ratio))])
+    def critical_mode(self) -> Modes:
+        """The structural mode with the smallest damping ratio (length-1 :class:`Modes`)."""
+        return self.structural_modes().critical()
 
     # ------------------------------------------------------------------ export
     def to_control(self, *, hub_loads: bool = False):
@@ -616,23 +602,44 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
         -------
         control.StateSpace
             States ``(q, q', x)`` (:attr:`state_labels`); inputs ``Q_<dof>`` (external
-            generalised forces, added to ``Phi^T F`` on the right-hand side) then, with
-            ``hub_loads``, ``Fx .. Mz``; outputs the generalised coordinates ``<dof>`` then
-            the hub motion ``hub_x .. hub_psi`` (m, rad).
+            generalised forces, added to ``Phi^T F`` on the right-hand side), then with
+            ``hub_loads`` ``Fx .. Mz``, then the hub model's pass-through inputs (labels that
+            are not hub DOFs, e.g. a control input ``pitch_1c``); outputs the generalised
+            coordinates ``<dof>`` then the hub motion ``hub_x .. hub_psi`` (m, rad).
+
+        Raises
+        ------
+        ValueError
+            When a pass-through input has derivative terms (``B[1]``, ``B[2]``, ``D[1]`` or
+            ``D[2]`` columns not zero): a proper state space cannot take them.
         """
         import control
 
         B = self._input_matrix()
         inputs = [f"Q_{d}" for d in self.dofs]
         Phi = np.asarray(self.structure.Phi, float)
-        if hub_loads:
-            B = np.hstack([B, B @ Phi.T])
-            inputs += list(HUB_LOADS)
         N, n = self.n_states, self.n_dofs
+        blocks = [B]
+        if hub_loads:
+            blocks.append(B @ Phi.T)
+            inputs += list(HUB_LOADS)
+        conn, hub = self.connection, self.hub
+        ext = conn.passthrough_inputs if conn is not None else ()
+        if ext:
+            cols = [hub.inputs.index(lab) for lab in ext]
+            if np.any(hub.B[1:][:, :, cols]) or np.any(hub.D[1:][:, :, cols]):
+                raise ValueError(
+                    f"the pass-through inputs {ext} of the hub model have derivative terms (B[1], "
+                    "B[2], D[1] or D[2]); to_control takes only inputs without them")
+            Be = B @ (conn.phi_out.T @ hub.D[0][:, cols])
+            Be[2 * n:] += hub.B[0][:, cols]
+            blocks.append(Be)
+            inputs += list(ext)
+        B = np.hstack(blocks)
         Cq = np.zeros((n, N))
         Cq[:, :n] = np.eye(n)
         C = np.vstack([Cq, Phi @ Cq])
         outputs = list(self.dofs) + [f"hub_{d}" for d in HUB_DOFS]
         D = np.zeros((C.shape[0], B.shape[1]))
-        return control.ss(self.state_matrix, B, C, D, inputs=inputs, outputs=outputs,
+        return control.ss(np.array(self.state_matrix), B, C, D, inputs=inputs, outputs=outputs,
                           states=list(self.state_labels))

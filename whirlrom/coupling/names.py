@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["name_flap_modes"]
+__all__ = ["name_flap_modes", "FlapModeNamer", "mode_namer_for"]
 
 
 def name_flap_modes(labels, eigenvalues, P, shapes, state_names, offset: int) -> tuple[str, ...]:
@@ -26,6 +26,7 @@ def name_flap_modes(labels, eigenvalues, P, shapes, state_names, offset: int) ->
     labels : sequence of str
         Current mode labels (k).
     eigenvalues : ndarray, complex, shape (k,)
+        Eigenvalues of the modes, 1/s.
     P : ndarray, shape (N_states, k)
         Normalised participation factors of the coupled states in each mode.
     shapes : ndarray, complex, shape (N_states, k)
@@ -58,3 +59,61 @@ def name_flap_modes(labels, eigenvalues, P, shapes, state_names, offset: int) ->
             ratio = whirl_ratio(shapes[rows["beta_1c"], j], shapes[rows["beta_1s"], j], lam[j])
             out[j] = "progressive flap" if float(ratio) > 0 else "regressive flap"
     return tuple(out)
+
+
+class FlapModeNamer:
+    """Mode namer of multi-blade flap states (the hook of :attr:`CoupledSystem.mode_labels`).
+
+    ``name_modes`` is :func:`name_flap_modes`: ``'propeller'`` modes dominated by the
+    ``beta_*`` states become collective, regressive or progressive flap modes.
+    """
+
+    def name_modes(self, labels, eigenvalues, participation, shapes, state_names, offset: int):
+        """Rename flap-dominated ``'propeller'`` modes (see :func:`name_flap_modes`).
+
+        Parameters
+        ----------
+        labels : sequence of str
+            Current mode labels (k).
+        eigenvalues : ndarray, complex, shape (k,)
+            Eigenvalues, 1/s.
+        participation : ndarray, shape (N_states, k)
+            Normalised participation factors of the coupled states in each mode.
+        shapes : ndarray, complex, shape (N_states, k)
+            Right eigenvectors in the same state order.
+        state_names : sequence of str
+            Names of the hub model's states, which start at row ``offset``.
+        offset : int
+            Row of the first hub-model state.
+        """
+        return name_flap_modes(labels, eigenvalues, participation, shapes, state_names, offset)
+
+    def __repr__(self) -> str:
+        return "FlapModeNamer()"
+
+
+def mode_namer_for(propeller, state_names):
+    """The mode namer of a propeller's linear model.
+
+    The blade object names its modes when it has a ``name_modes`` method (the contract of
+    :attr:`whirlrom.coupling.CoupledSystem.mode_labels`); otherwise multi-blade flap states
+    (names starting with ``beta_``) get a :class:`FlapModeNamer`, and other models none.
+
+    Parameters
+    ----------
+    propeller : Propeller or None
+        Propeller whose ``blade`` may name the modes.
+    state_names : sequence of str
+        Multi-blade state names of the linear model.
+
+    Returns
+    -------
+    object or None
+        An object with ``name_modes(...)``, or None.
+    """
+    blade = getattr(propeller, "blade", None)
+    if callable(getattr(blade, "name_modes", None)):
+        return blade
+    if any(str(n).startswith("beta_") for n in state_names):
+        return FlapModeNamer()
+    return None

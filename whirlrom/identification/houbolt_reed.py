@@ -138,6 +138,7 @@ J. Cecrdle, *Whirl Flutter of Turboprop Aircraft Structures*, Woodhead, 2015.
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import warnings
@@ -355,6 +356,9 @@ def matrices_from_rodden_rose(
 class HouboltReedDerivatives:
     """Houbolt-Reed derivatives of one propeller at one operating point: ``H(s) = K + s D``.
 
+    The transfer is that of :attr:`state_space`, a state-free
+    :class:`~whirlrom.hub_model.HubStateSpace` with feed-through ``(K, D, 0)``.
+
     Attributes
     ----------
     K : ndarray, shape (6, 6)
@@ -365,7 +369,9 @@ class HouboltReedDerivatives:
     coefficients : RoddenRoseCoefficients
         In-plane derivatives in the Rodden-Rose normalisation, whirlrom hub axes.
     propeller : Propeller
+        The propeller the derivatives belong to.
     operating_point : OperatingPoint
+        Flight condition.
     lift_deficiency : str
         ``'none'`` (quasi-steady), ``'theodorsen'`` or ``'jones'``.
     reduced_frequency : ndarray, shape (n_strips,)
@@ -391,6 +397,20 @@ class HouboltReedDerivatives:
         for name in ("K", "D", "reduced_frequency", "lift_deficiency_values", "steady_incidence"):
             object.__setattr__(self, name, v.frozen_array(getattr(self, name), None))
 
+    @functools.cached_property
+    def state_space(self) -> HubStateSpace:
+        """The derivatives as a state-free :class:`~whirlrom.hub_model.HubStateSpace`
+        (``D = (K, D, 0)``, hub DOFs in, hub loads out)."""
+        return HubStateSpace(
+            A=np.zeros((0, 0)), B=np.zeros((3, 0, 6)), C=np.zeros((6, 0)),
+            D=np.stack([self.K, self.D, np.zeros((6, 6))]),
+            inputs=HUB_DOFS, outputs=HUB_LOADS,
+        )
+
+    def hub_state_space(self) -> HubStateSpace:
+        """Coupling interface: :attr:`state_space`."""
+        return self.state_space
+
     @property
     def inputs(self) -> tuple[str, ...]:
         """Column labels (hub DOFs) of ``K`` and ``D``."""
@@ -402,25 +422,24 @@ class HouboltReedDerivatives:
         return HUB_LOADS
 
     def transfer(self, omega) -> np.ndarray:
-        """``H[n_freq, 6, 6] = K + i omega D`` at angular frequencies ``omega`` (rad/s)."""
-        w = v.omega_array("omega", omega)
-        return self.K[None, :, :] + 1j * w[:, None, None] * self.D[None, :, :]
+        """``H[n_freq, 6, 6] = K + i omega D`` at angular frequencies ``omega``.
+
+        Parameters
+        ----------
+        omega : float or array_like of float, shape (n_freq,)
+            Angular frequencies, rad/s.
+        """
+        return self.state_space.transfer(omega)
 
     def transfer_s(self, s) -> np.ndarray:
-        """``H[n_s, 6, 6] = K + s D`` at complex points ``s`` (1/s)."""
-        s = np.atleast_1d(np.asarray(s, dtype=complex))
-        if s.ndim != 1:
-            raise ValueError(f"s must be 1-D, got shape {s.shape}")
-        return self.K[None, :, :] + s[:, None, None] * self.D[None, :, :]
+        """``H[n_s, 6, 6] = K + s D`` at complex points ``s``.
 
-    def hub_state_space(self) -> HubStateSpace:
-        """The derivatives as a state-free :class:`~whirlrom.hub_model.HubStateSpace`
-        (``D = (K, D, 0)``)."""
-        return HubStateSpace(
-            A=np.zeros((0, 0)), B=np.zeros((3, 0, 6)), C=np.zeros((6, 0)),
-            D=np.stack([self.K, self.D, np.zeros((6, 6))]),
-            inputs=HUB_DOFS, outputs=HUB_LOADS,
-        )
+        Parameters
+        ----------
+        s : complex or array_like of complex, shape (n_s,)
+            Laplace variable, 1/s.
+        """
+        return self.state_space.transfer_s(s)
 
     def transfer_matrix(self, omega):
         """Sampled spectra as a :class:`whirlrom.transfer_matrix.TransferMatrix`.

@@ -8,7 +8,6 @@ import logging
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -28,10 +27,6 @@ log = logging.getLogger(__name__)
 AERO_MODELS = ("wagner", "quasi-steady")
 INPUT_NAMES = HUB_DOFS + tuple(f"{d}_dot" for d in HUB_DOFS) + tuple(f"{d}_ddot" for d in HUB_DOFS)
 
-# Relative size of a pole's real part counted as unstable; Wagner lag poles sit at
-# |Re| ~ 10..1000 1/s, so 1e-9 of the spectral radius is far below any physical damping.
-_STABILITY_TOL = 1e-9
-
 
 @dataclass(frozen=True, eq=False)
 class TrimResult:
@@ -42,9 +37,9 @@ class TrimResult:
     op : OperatingPoint
         Flight condition trimmed at.
     states : ndarray, shape (n_states,)
-        Blade states in the model's type-major order.
+        Blade states in the model's type-major order (read-only).
     hub_loads : ndarray, shape (6,)
-        Steady loads on the hub ``(Fx, Fy, Fz, Mx, My, Mz)``, N and N m.
+        Steady loads on the hub ``(Fx, Fy, Fz, Mx, My, Mz)``, N and N m (read-only).
     residual : float
         Max-norm of the state derivative at the solution.
     state_names : tuple of str
@@ -57,6 +52,11 @@ class TrimResult:
     hub_loads: np.ndarray
     residual: float
     state_names: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "states", v.frozen_array(self.states))
+        object.__setattr__(self, "hub_loads", v.frozen_array(self.hub_loads))
+        object.__setattr__(self, "state_names", tuple(self.state_names))
 
     @property
     def thrust(self) -> float:
@@ -82,93 +82,82 @@ class TrimResult:
 
 
 @dataclass(frozen=True, eq=False)
-class LinearPropeller:
+class LinearPropeller(HubStateSpace):
     """The linearised isolated propeller in multi-blade coordinates (time-invariant, N >= 3).
 
-    ``z' = A z + B u``, ``F = C z + D u`` with ``u = (X, X', X'')`` (18 named inputs
-    ``x, ..., psi, x_dot, ..., psi_ddot``) and the six hub loads as outputs.
+    A :class:`~whirlrom.hub_model.HubStateSpace` from the hub motion ``X`` (inputs
+    ``x, y, z, phi, theta, psi``, m and rad) and its first two derivatives to the six hub loads
+    (outputs ``Fx .. Mz``, N and N m)::
 
-    Attributes
+        z' = A z + B[0] X + B[1] X' + B[2] X'',    F = C z + D[0] X + D[1] X' + D[2] X''
+
+    with the multi-blade states ``z`` named in :attr:`states` (e.g. ``beta_1c``, ``z1_s3_0``),
+    plus what was linearised. Built by :meth:`PropellerModel.linearize`.
+
+    Parameters
     ----------
-    propeller, aero, op :
-        What was linearised.
+    A : array_like, shape (n, n)
+        State matrix, 1/s.
+    B : array_like, shape (3, n, 6)
+        ``B[q]`` multiplies the q-th time derivative of the hub motion.
+    C : array_like, shape (6, n)
+        Output matrix.
+    D : array_like, shape (3, 6, 6)
+        ``D[q]`` multiplies the q-th time derivative of the hub motion.
+    inputs : sequence of str
+        The hub DOFs ``x, y, z, phi, theta, psi``.
+    outputs : sequence of str
+        The hub loads ``Fx, Fy, Fz, Mx, My, Mz``.
+    states : sequence of str
+        Multi-blade state names.
+    mode_namer : object, optional
+        Names the propeller modes of coupled systems (the hook of
+        :attr:`whirlrom.coupling.CoupledSystem.mode_labels`); default from the blade model
+        (:func:`whirlrom.coupling.names.mode_namer_for`).
+    propeller : Propeller
+        The propeller linearised (keyword only, as the following).
+    aero : str
+        Aerodynamic model of the linearisation.
+    op : OperatingPoint
+        Flight condition.
     trim : TrimResult
         The steady state linearised about.
-    A : ndarray, shape (n, n)
-    B : ndarray, shape (n, 18)
-    C : ndarray, shape (6, n)
-    D : ndarray, shape (6, 18)
-    state_names : tuple of str
-        Multi-blade state names, e.g. ``beta_1c``, ``z1_s3_0``.
     azimuth : float
         Azimuth origin (rad) at which the periodic Jacobians were transformed.
-    input_names : tuple of str, length 18
-        Labels of the columns of ``B`` and ``D``: the hub DOFs ``x, y, z, phi, theta, psi``
-        (m, rad), then their first (``x_dot``, ...) and second (``x_ddot``, ...) time derivatives.
-    output_names : tuple of str, length 6
-        Labels of the rows of ``C`` and ``D``: the hub loads ``Fx, Fy, Fz, Mx, My, Mz`` (N, N m).
     """
 
-    propeller: Propeller
-    aero: str
-    op: OperatingPoint
-    trim: TrimResult
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    state_names: tuple[str, ...]
-    azimuth: float = 0.0
-    input_names: tuple[str, ...] = field(default=INPUT_NAMES)
-    output_names: tuple[str, ...] = field(default=HUB_LOADS)
+    propeller: Propeller = field(kw_only=True)
+    aero: str = field(kw_only=True)
+    op: OperatingPoint = field(kw_only=True)
+    trim: TrimResult = field(kw_only=True)
+    azimuth: float = field(default=0.0, kw_only=True)
 
-    @cached_property
-    def hub(self) -> HubStateSpace:
-        """The model as a :class:`~whirlrom.hub_model.HubStateSpace` (inputs split by derivative)."""
-        n = self.A.shape[0]
-        B3 = self.B.reshape(n, 3, 6).transpose(1, 0, 2)
-        D3 = self.D.reshape(6, 3, 6).transpose(1, 0, 2)
-        return HubStateSpace(
-            self.A, B3, self.C, D3, inputs=HUB_DOFS, outputs=HUB_LOADS, states=self.state_names
-        )
+    def __post_init__(self):
+        super().__post_init__()
+        if self.mode_namer is None:
+            from ..coupling.names import mode_namer_for
 
-    def hub_state_space(self) -> HubStateSpace:
-        """Coupling interface: see :class:`~whirlrom.hub_model.HubStateSpace`."""
-        return self.hub
+            object.__setattr__(self, "mode_namer", mode_namer_for(self.propeller, self.states))
 
-    @property
-    def n_states(self) -> int:
-        return self.A.shape[0]
+    def jacobian_form(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The matrices with the 18 stacked inputs ``u = (X, X', X'')`` of the Jacobians.
 
-    @cached_property
-    def poles(self) -> np.ndarray:
-        """Eigenvalues of ``A``, 1/s."""
-        return self.hub.poles()
-
-    @property
-    def is_stable(self) -> bool:
-        p = self.poles
-        if p.size == 0:
-            return True
-        return bool(np.all(p.real < _STABILITY_TOL * max(1.0, np.max(np.abs(p)))))
-
-    def transfer(self, omega) -> np.ndarray:
-        """Exact hub transfer matrix ``H[n_freq, 6, 6]`` at ``omega`` (rad/s):
-        ``H[k, i, j] = dF_i / dX_j`` at ``s = i omega_k``."""
-        return self.hub.transfer(omega)
-
-    def transfer_s(self, s) -> np.ndarray:
-        """Transfer matrix at complex ``s`` (1/s), ``H[n_s, 6, 6]``."""
-        return self.hub.transfer_s(s)
-
-    def to_statespace(self):
-        """``(A, B, C, D)`` with inputs ``(X, X', X'')`` and hub-load outputs."""
-        return self.A, self.B, self.C, self.D
+        Returns
+        -------
+        tuple of ndarray
+            ``(A (n, n), B (n, 18), C (6, n), D (6, 18))`` with ``z' = A z + B u``,
+            ``F = C z + D u``; columns ``x, ..., psi, x_dot, ..., psi_dot, x_ddot, ...``
+            (:data:`INPUT_NAMES`). The inverse of ``B = Bj.reshape(n, 3, 6).transpose(1, 0, 2)``.
+        """
+        n, m, p = self.n_states, len(self.inputs), len(self.outputs)
+        Bj = self.B.transpose(1, 0, 2).reshape(n, 3 * m)
+        Dj = self.D.transpose(1, 0, 2).reshape(p, 3 * m)
+        return np.array(self.A), Bj, np.array(self.C), Dj
 
 
 @dataclass(frozen=True, eq=False)
 class SimulationResult:
-    """Time histories of a nonlinear propeller simulation.
+    """Time histories of a nonlinear propeller simulation (read-only arrays).
 
     Attributes
     ----------
@@ -196,13 +185,24 @@ class SimulationResult:
     op: OperatingPoint
     state_names: tuple[str, ...] = ()
 
+    def __post_init__(self):
+        for name in ("t", "hub_loads", "steady_loads", "states", "hub_motion"):
+            object.__setattr__(self, name, v.frozen_array(getattr(self, name)))
+        object.__setattr__(self, "state_names", tuple(self.state_names))
+
     @property
     def perturbation_loads(self) -> np.ndarray:
         """``hub_loads - steady_loads``, shape (n_t, 6)."""
         return self.hub_loads - self.steady_loads
 
     def load(self, label: str) -> np.ndarray:
-        """One hub-load history by label (``'Fx'`` ... ``'Mz'``)."""
+        """One hub-load history by label.
+
+        Parameters
+        ----------
+        label : str
+            ``'Fx'`` ... ``'Mz'``.
+        """
         return self.hub_loads[:, HUB_LOADS.index(v.choice("label", label, HUB_LOADS))]
 
 
@@ -365,20 +365,24 @@ class PropellerModel:
                         "isotropic in axisymmetric flow, use Floquet analysis"
                     )
         names = tuple(f"{s}_{c}" for s in self.equations.state_types for c in mbc.coordinate_names(N))
+        n = Anr.shape[0]
         lin = LinearPropeller(
+            A=Anr,
+            B=Bnr.reshape(n, 3, 6).transpose(1, 0, 2),
+            C=Cnr,
+            D=D.reshape(6, 3, 6).transpose(1, 0, 2),
+            inputs=HUB_DOFS,
+            outputs=HUB_LOADS,
+            states=names,
             propeller=self.propeller,
             aero=self.aero,
             op=op,
             trim=trim,
-            A=Anr,
-            B=Bnr,
-            C=Cnr,
-            D=D,
-            state_names=names,
             azimuth=azimuth,
         )
         if not lin.is_stable:
-            unstable = lin.poles[lin.poles.real > 0]
+            poles = lin.poles()
+            unstable = poles[poles.real > 0]
             warnings.warn(
                 f"the isolated propeller is unstable at {op}: poles {np.round(unstable, 4)} 1/s "
                 "have positive real parts; its transfer matrix is not the response of a decaying "

@@ -17,7 +17,8 @@ with poles ``a_n`` closed under complex conjugation and ``R_n`` conjugate where 
 ``evaluate(s)``
     ``H[n_s, p, m]`` at complex points ``s``.
 ``to_state_space(rank_tol=...)``
-    :class:`RealStateSpace` ``(A, B, C, D)``, real, minimal per pole (Gilbert).
+    a :class:`~whirlrom.hub_model.HubStateSpace` ``(A, B, C, D)``, real, minimal per pole
+    (Gilbert), driven by the input alone (``B[1] = B[2] = 0``).
 
 The realisation (:func:`realize`) is Gilbert's: each residue is factored by its SVD,
 ``R_n = U S V^H``, truncated to its numerical rank ``rho_n`` (singular values below
@@ -33,7 +34,6 @@ which reproduces ``R_n/(s - a_n) + conj(R_n)/(s - conj(a_n))`` exactly.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -41,7 +41,7 @@ import numpy as np
 from .. import _validation as v
 from ..hub_model import HubStateSpace
 
-__all__ = ["RationalModel", "RealStateSpace", "realize", "to_hub_state_space", "pole_residue_evaluate"]
+__all__ = ["RationalModel", "realize", "to_hub_state_space", "pole_residue_evaluate"]
 
 logger = logging.getLogger(__name__)
 
@@ -72,8 +72,8 @@ class RationalModel(Protocol):
         """
         ...
 
-    def to_state_space(self, rank_tol: float = DEFAULT_RANK_TOL) -> RealStateSpace:
-        """Real Gilbert realisation ``(A, B, C, D)`` of the fit (see :func:`realize`).
+    def to_state_space(self, rank_tol: float = DEFAULT_RANK_TOL) -> HubStateSpace:
+        """Real Gilbert realisation of the fit (see :func:`realize`).
 
         Parameters
         ----------
@@ -82,73 +82,6 @@ class RationalModel(Protocol):
             times its largest are dropped (fewer states, error of that relative size).
         """
         ...
-
-
-@dataclass(frozen=True, eq=False)
-class RealStateSpace:
-    """Real state-space form ``H(s) = C (sI - A)^-1 B + D0 + D1 s + D2 s^2``.
-
-    Parameters
-    ----------
-    A : ndarray, shape (n, n)
-        State matrix, 1/s.
-    B : ndarray, shape (n, m)
-        Input matrix.
-    C : ndarray, shape (p, n)
-        Output matrix.
-    D : ndarray, shape (3, p, m)
-        Feed-through terms ``D0, D1, D2`` (zero-padded when the fit has fewer).
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-
-    def __post_init__(self):
-        A = v.real_array("A", self.A)
-        if A.ndim != 2 or A.shape[0] != A.shape[1]:
-            raise ValueError(f"A must be square (n, n), got shape {A.shape}")
-        n = A.shape[0]
-        D = v.real_array("D", self.D)
-        if D.ndim != 3 or D.shape[0] != 3:
-            raise ValueError(f"D must have shape (3, p, m), got {D.shape}")
-        p, m = D.shape[1:]
-        B = v.real_array("B", self.B, shape=(n, m))
-        C = v.real_array("C", self.C, shape=(p, n))
-        for name, arr in (("A", A), ("B", B), ("C", C), ("D", D)):
-            object.__setattr__(self, name, v.frozen_array(arr))
-
-    @property
-    def n_states(self) -> int:
-        return self.A.shape[0]
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        """``(p, m)``: number of outputs and inputs."""
-        return self.D.shape[1], self.D.shape[2]
-
-    def poles(self) -> np.ndarray:
-        """Eigenvalues of ``A``, 1/s (sorted by imaginary then real part, for display only)."""
-        if self.n_states == 0:
-            return np.zeros(0, complex)
-        lam = np.linalg.eigvals(self.A)
-        return lam[np.lexsort((lam.real, lam.imag))]
-
-    def transfer_s(self, s) -> np.ndarray:
-        """Transfer matrix ``H[n_s, p, m]`` at complex points ``s`` (1/s).
-
-        Batched LU solves of ``(s I - A) X = B`` (exact for any ``A``, cost ``n^3`` per point);
-        for repeated evaluation of large models use :func:`to_hub_state_space`.
-        """
-        s = _points(s)
-        s_ = s[:, None, None]
-        H = self.D[0] + s_ * self.D[1] + s_**2 * self.D[2]
-        if self.n_states:
-            lhs = s_ * np.eye(self.n_states) - self.A
-            rhs = np.broadcast_to(self.B.astype(complex), (s.size, *self.B.shape))
-            H = H + self.C @ np.linalg.solve(lhs, rhs)
-        return H
 
 
 def _points(s) -> np.ndarray:
@@ -192,11 +125,23 @@ class PoleResidueMixin:
     """``evaluate`` and ``to_state_space`` for result classes exposing poles/residues/polynomial."""
 
     def evaluate(self, s) -> np.ndarray:
-        """Fitted transfer ``H[n_s, p, m]`` at complex points ``s`` (1/s)."""
+        """Fitted transfer ``H[n_s, p, m]`` at complex points ``s``.
+
+        Parameters
+        ----------
+        s : complex or array_like of complex, shape (n_s,)
+            Laplace variable, 1/s.
+        """
         return pole_residue_evaluate(s, self.poles, self.residues, self.polynomial)
 
-    def to_state_space(self, rank_tol: float = DEFAULT_RANK_TOL) -> RealStateSpace:
-        """Real minimal (per pole) realisation, see :func:`realize`."""
+    def to_state_space(self, rank_tol: float = DEFAULT_RANK_TOL) -> HubStateSpace:
+        """Real minimal (per pole) realisation with generic labels, see :func:`realize`.
+
+        Parameters
+        ----------
+        rank_tol : float
+            Relative singular-value threshold of the residues.
+        """
         return realize(self.poles, self.residues, self.polynomial, rank_tol=rank_tol)
 
 
@@ -229,7 +174,8 @@ def _pair_up(poles: np.ndarray, residues: np.ndarray):
     return real_idx, upper
 
 
-def realize(poles, residues, polynomial=None, *, rank_tol: float = DEFAULT_RANK_TOL) -> RealStateSpace:
+def realize(poles, residues, polynomial=None, *, rank_tol: float = DEFAULT_RANK_TOL,
+            inputs=None, outputs=None) -> HubStateSpace:
     """Real state-space realisation of a pole-residue model, minimal per pole (Gilbert).
 
     Parameters
@@ -244,12 +190,16 @@ def realize(poles, residues, polynomial=None, *, rank_tol: float = DEFAULT_RANK_
         Relative SVD threshold: singular values of ``R_n`` below ``rank_tol * max(sv(R_n))``
         are dropped. The dropped part changes the transfer by at most
         ``rank_tol * ||R_n|| / |s - a_n|``.
+    inputs : sequence of str, optional
+        Labels of the ``m`` inputs (default ``u0, u1, ...``).
+    outputs : sequence of str, optional
+        Labels of the ``p`` outputs (default ``y0, y1, ...``).
 
     Returns
     -------
-    RealStateSpace
-        ``A (n, n)``, ``B (n, m)``, ``C (p, n)``, ``D (3, p, m)`` with ``n = sum rho_n`` over real
-        poles plus ``2 rho_n`` over complex pairs.
+    HubStateSpace
+        ``A (n, n)``, ``B (3, n, m)`` with ``B[1] = B[2] = 0``, ``C (p, n)``, ``D (3, p, m)``
+        with ``n = sum rho_n`` over real poles plus ``2 rho_n`` over complex pairs.
     """
     poles = np.atleast_1d(np.asarray(poles, dtype=complex))
     residues = np.asarray(residues, dtype=complex)
@@ -303,10 +253,14 @@ def realize(poles, residues, polynomial=None, *, rank_tol: float = DEFAULT_RANK_
     for blk in A_blocks:
         A[k:k + blk.shape[0], k:k + blk.shape[0]] = blk
         k += blk.shape[0]
-    B = np.vstack(B_blocks) if B_blocks else np.zeros((0, m))
+    B = np.zeros((3, n, m))
+    if B_blocks:
+        B[0] = np.vstack(B_blocks)
     C = np.hstack(C_blocks) if C_blocks else np.zeros((p, 0))
     logger.debug("realised %d poles into %d states", poles.size, n)
-    return RealStateSpace(A, B, C, D)
+    inputs = tuple(f"u{j}" for j in range(m)) if inputs is None else inputs
+    outputs = tuple(f"y{i}" for i in range(p)) if outputs is None else outputs
+    return HubStateSpace(A, B, C, D, inputs=inputs, outputs=outputs)
 
 
 def _rank(S: np.ndarray, rank_tol: float) -> int:
@@ -316,31 +270,31 @@ def _rank(S: np.ndarray, rank_tol: float) -> int:
 
 
 def to_hub_state_space(result, inputs, outputs, *, rank_tol: float = DEFAULT_RANK_TOL) -> HubStateSpace:
-    """:class:`whirlrom.hub_model.HubStateSpace` of a rational fit with named hub DOFs and loads.
+    """:class:`whirlrom.hub_model.HubStateSpace` of a rational fit with named inputs and outputs.
 
     Parameters
     ----------
-    result : RationalModel or RealStateSpace
+    result : RationalModel or HubStateSpace
         A fit (vector fitting, Roger, minimum state) or an already realised model.
     inputs : sequence of str
-        Hub DOF labels of the ``m`` fitted inputs (columns), e.g. ``("y", "z", "theta", "psi")``.
+        Labels of the ``m`` fitted inputs (columns), e.g. ``("y", "z", "theta", "psi")``.
     outputs : sequence of str
-        Load labels of the ``p`` fitted outputs (rows), e.g. ``("Fy", "Fz", "My", "Mz")``.
+        Labels of the ``p`` fitted outputs (rows), e.g. ``("Fy", "Fz", "My", "Mz")``.
     rank_tol : float, optional
         Relative SVD threshold of the realisation (:func:`realize`).
 
     Returns
     -------
     HubStateSpace
-        ``B = (B, 0, 0)`` (the fit is driven by ``X`` only) and ``D = (D0, D1, D2)``.
+        The realisation (``B = (B0, 0, 0)``, ``D = (D0, D1, D2)``) with the given labels.
     """
-    if isinstance(result, RealStateSpace):
+    if isinstance(result, HubStateSpace):
         ss = result
     elif hasattr(result, "to_state_space"):
         ss = result.to_state_space(rank_tol=rank_tol)
     else:
         raise TypeError(
-            f"result must be a rational fit (with to_state_space) or a RealStateSpace, got "
+            f"result must be a rational fit (with to_state_space) or a HubStateSpace, got "
             f"{type(result).__name__}")
     inputs, outputs = tuple(inputs), tuple(outputs)
     p, m = ss.shape
@@ -348,6 +302,4 @@ def to_hub_state_space(result, inputs, outputs, *, rank_tol: float = DEFAULT_RAN
         raise ValueError(
             f"the fit maps {m} inputs to {p} outputs; got {len(inputs)} input labels {inputs} and "
             f"{len(outputs)} output labels {outputs}")
-    B3 = np.zeros((3, ss.n_states, m))
-    B3[0] = ss.B
-    return HubStateSpace(ss.A, B3, ss.C, ss.D, inputs=inputs, outputs=outputs)
+    return HubStateSpace(ss.A, ss.B, ss.C, ss.D, inputs=inputs, outputs=outputs, states=ss.states)

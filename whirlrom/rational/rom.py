@@ -48,6 +48,7 @@ before truncation.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import logging
 import math
@@ -73,7 +74,7 @@ from .roger import roger_fit
 from .vector_fit import _check_polynomial_order, _n_real_equations, vector_fit
 
 __all__ = [
-    "fit_rom", "PropellerROM", "FitAccuracy", "PoleTable", "ROMStateSpace", "ControlROM",
+    "fit_rom", "PropellerROM", "FitAccuracy", "PoleTable",
     "KIND", "SCHEMA_VERSION", "METHODS", "DEFAULT_TOL", "error_scales",
 ]
 
@@ -165,6 +166,10 @@ class FitAccuracy(_EntryErrors):
         object.__setattr__(self, "outputs", tuple(self.outputs))
         object.__setattr__(self, "inputs", tuple(self.inputs))
 
+    def __reduce__(self):
+        # rebuild through the constructor, so that the arrays are read-only again
+        return (_rebuild, (type(self), {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}))
+
     def max(self) -> float:
         """Largest relative error over all entries."""
         return float(np.max(self.relative)) if self.relative.size else 0.0
@@ -221,71 +226,6 @@ class PoleTable:
 
     def __repr__(self) -> str:
         return f"PoleTable({len(self)} poles/pairs, {int(self.n_states.sum())} states)"
-
-
-@dataclass(frozen=True, eq=False)
-class ROMStateSpace:
-    """The ROM's matrices with labels: ``x' = A x + B X``, ``F = C x + D0 X + D1 X' + D2 X''``.
-
-    Attributes
-    ----------
-    A : ndarray, shape (n, n)
-        State matrix, 1/s.
-    B : ndarray, shape (n, m)
-        Input matrix (hub motion).
-    C : ndarray, shape (p, n)
-        Output matrix (hub loads).
-    D0, D1, D2 : ndarray, shape (p, m)
-        Feed-through of the hub motion, velocity and acceleration (stiffness-, damping- and
-        mass-like; units load/DOF times s^q).
-    inputs, outputs : tuple of str
-        Hub DOF and load labels.
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D0: np.ndarray
-    D1: np.ndarray
-    D2: np.ndarray
-    inputs: tuple[str, ...]
-    outputs: tuple[str, ...]
-
-    @property
-    def n_states(self) -> int:
-        return self.A.shape[0]
-
-
-@dataclass(frozen=True, eq=False)
-class ControlROM:
-    """The ROM for python-control: the proper part as a ``control.StateSpace`` plus ``D1, D2``.
-
-    Unpacks as ``sys, D1, D2 = rom.to_control()``.
-
-    Attributes
-    ----------
-    sys : control.StateSpace
-        ``C (sI - A)^-1 B + D0`` with named inputs (hub DOFs) and outputs (hub loads).
-    D1, D2 : ndarray, shape (p, m)
-        Loads per unit hub velocity and acceleration (``H = sys(s) + D1 s + D2 s^2``).
-    """
-
-    sys: object
-    D1: np.ndarray
-    D2: np.ndarray
-
-    def __iter__(self):
-        return iter((self.sys, self.D1, self.D2))
-
-    def transfer(self, omega) -> np.ndarray:
-        """``H[n_freq, p, m]`` at ``omega`` (rad/s) through python-control's own evaluation."""
-        import control
-
-        omega = v.omega_array("omega", omega)
-        resp = control.frequency_response(self.sys, omega)
-        G = np.asarray(resp.complex).reshape(self.D1.shape + (omega.size,))
-        s = (1j * omega)[:, None, None]
-        return np.moveaxis(G, -1, 0) + s * self.D1 + s**2 * self.D2
 
 
 # --------------------------------------------------------------------------------------------
@@ -394,6 +334,10 @@ class PropellerROM:
         set_(self, "pole_states", v.frozen_array(ps.astype(np.int64), np.int64))
         set_(self, "provenance", wio.freeze(prov, name="provenance"))
 
+    def __reduce__(self):
+        # rebuild through the constructor, so that the arrays are read-only again
+        return (_rebuild, (type(self), {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}))
+
     # ---- sizes ----------------------------------------------------------------------------
     @property
     def n_states(self) -> int:
@@ -433,34 +377,48 @@ class PropellerROM:
         return not np.any(_unstable(self.poles))
 
     # ---- evaluation -----------------------------------------------------------------------
-    def hub_state_space(self) -> HubStateSpace:
-        """Coupling interface: :class:`~whirlrom.hub_model.HubStateSpace` with ``B = (B, 0, 0)``.
-
-        Accepted by :class:`whirlrom.coupling.CoupledSystem` as the propeller model.
-        """
-        return self._hub
-
     @functools.cached_property
-    def _hub(self) -> HubStateSpace:
+    def state_space(self) -> HubStateSpace:
+        """The ROM as a :class:`~whirlrom.hub_model.HubStateSpace`: ``B = (B, 0, 0)``, states
+        ``xa0, xa1, ...``; what :meth:`transfer` evaluates and coupling uses."""
         # cached in the instance __dict__ (allowed for frozen dataclasses)
         B3 = np.zeros((3, self.n_states, len(self.inputs)))
         B3[0] = self.B
         return HubStateSpace(self.A, B3, self.C, self.D, inputs=self.inputs, outputs=self.outputs,
                              states=tuple(f"xa{i}" for i in range(self.n_states)))
 
+    def hub_state_space(self) -> HubStateSpace:
+        """Coupling interface: :attr:`state_space` (accepted by
+        :class:`whirlrom.coupling.CoupledSystem` as the propeller model)."""
+        return self.state_space
+
     def transfer_s(self, s) -> np.ndarray:
-        """Transfer matrix ``H[n_s, p, m]`` at complex points ``s`` (1/s), from the state space."""
-        s = np.atleast_1d(np.asarray(s))
-        if s.ndim != 1 or not np.issubdtype(s.dtype, np.number):
-            raise ValueError(f"s must be a 1-D array of complex points (1/s), got shape {s.shape}")
-        s = s.astype(complex)
-        if not np.all(np.isfinite(s)):
-            raise ValueError("s contains non-finite values (NaN or inf)")
-        return self._hub.transfer_s(s)
+        """Transfer matrix at complex points, from the state space.
+
+        Parameters
+        ----------
+        s : complex or array_like of complex, shape (n_s,)
+            Laplace variable, 1/s.
+
+        Returns
+        -------
+        ndarray of complex, shape (n_s, p, m)
+        """
+        return self.state_space.transfer_s(s)
 
     def transfer(self, omega) -> np.ndarray:
-        """Frequency response ``H[n_freq, p, m]`` at angular frequencies ``omega`` (rad/s)."""
-        return self.transfer_s(1j * v.omega_array("omega", omega))
+        """Frequency response at angular frequencies ``omega``.
+
+        Parameters
+        ----------
+        omega : float or array_like of float, shape (n_freq,)
+            Angular frequencies, rad/s.
+
+        Returns
+        -------
+        ndarray of complex, shape (n_freq, p, m)
+        """
+        return self.state_space.transfer(omega)
 
     def spectra(self, omega=None) -> TransferMatrix:
         """The ROM sampled as a :class:`~whirlrom.transfer_matrix.TransferMatrix`.
@@ -513,46 +471,24 @@ class PropellerROM:
                          n_states=v.frozen_array(states, np.int64))
 
     # ---- exports --------------------------------------------------------------------------
-    def to_statespace(self) -> ROMStateSpace:
-        """Labelled matrices ``A, B, C, D0, D1, D2`` (read-only arrays)."""
-        return ROMStateSpace(A=self.A, B=self.B, C=self.C, D0=self.D[0], D1=self.D[1],
-                             D2=self.D[2], inputs=self.inputs, outputs=self.outputs)
+    def to_statespace(self) -> HubStateSpace:
+        """The labelled matrices as a :class:`~whirlrom.hub_model.HubStateSpace` (read-only
+        arrays; ``D0, D1, D2 = D``): the same object as :attr:`state_space`."""
+        return self.state_space
 
-    def to_control(self) -> ControlROM:
+    def to_control(self):
         """The ROM for python-control (0.10): proper part as a ``control.StateSpace``.
 
         Returns
         -------
-        ControlROM
+        whirlrom.hub_model.ControlStateSpace
             ``sys, D1, D2 = rom.to_control()``: ``sys`` is ``C (sI - A)^-1 B + D0`` with
             inputs named by the hub DOFs, outputs by the hub loads and states ``xa0, ...``;
             ``D1, D2`` (p, m) are the loads per unit hub velocity and acceleration, so that
-            ``H(s) = sys(s) + D1 s + D2 s^2``.
-
-        Notes
-        -----
-        The improper terms ``D1 s + D2 s^2`` cannot live in a proper ``StateSpace``; they act
-        on the hub velocity and acceleration, which a structural model provides. To close the
-        loop with a structure ``M q'' + (D + G(Omega)) q' + K q = Phi^T F`` (hub motion
-        ``X = Phi q``; ``Phi_in`` = rows of ``Phi`` for the ROM's inputs, ``Phi_out`` = rows of
-        the DOFs conjugate to its outputs, x<->Fx, ..., psi<->Mz), move the polynomial terms
-        into the structure,
-
-            (M - Phi_out^T D2 Phi_in) q'' + (D + G - Phi_out^T D1 Phi_in) q' + K q = Phi_out^T y,
-
-        write it as a state space with input ``y`` (the loads, p) and output
-        ``X = Phi_in q`` (m), and connect ``y = sys X`` (the proper part, which includes
-        ``D0``) by positive feedback: ``control.feedback(structure_sys, sys, sign=+1)``.
-        :class:`whirlrom.coupling.CoupledSystem` assembles the same equations from
-        :meth:`hub_state_space` (tests/test_rom.py checks that both give the same
-        eigenvalues).
+            ``H(s) = sys(s) + D1 s + D2 s^2``. See :meth:`HubStateSpace.to_control` for closing
+            the loop with a structure.
         """
-        import control
-
-        sys = control.ss(self.A, self.B, self.C, self.D[0], inputs=list(self.inputs),
-                         outputs=list(self.outputs),
-                         states=[f"xa{i}" for i in range(self.n_states)] or None)
-        return ControlROM(sys=sys, D1=np.array(self.D[1]), D2=np.array(self.D[2]))
+        return self.state_space.to_control()
 
     # ---- report ---------------------------------------------------------------------------
     def fit_report(self) -> str:
@@ -710,6 +646,10 @@ class PropellerROM:
 # --------------------------------------------------------------------------------------------
 # helpers
 # --------------------------------------------------------------------------------------------
+def _rebuild(cls, kwargs):
+    return cls(**kwargs)
+
+
 def _unstable(poles: np.ndarray) -> np.ndarray:
     poles = np.asarray(poles, complex)
     return poles.real > _UNSTABLE_TOL * np.maximum(1.0, np.abs(poles))

@@ -1,25 +1,19 @@
-"""Flutter solvers: mode tracking, pk- and g-method on tabulated spectra, modal identification."""
+"""Flutter solvers: mode tracking, pk-, g- and cFRF methods on any frequency-response hub model,
+Floquet analysis, modal identification. Every modal solver returns :class:`whirlrom.modes.Modes`."""
 
 from __future__ import annotations
 
-from .g_method import GResult, g_method
+from .cfrf import cfrf_modes, coupled_frf
+from .g_method import g_method
+from .generalised_aero import FrequencyResponse, GeneralisedAero, generalised_aero_matrix
 from .modal_id import ModalIdResult, era, matrix_pencil
-from .pk import (
-    GeneralisedAero,
-    PKResult,
-    PKSweepResult,
-    TabulatedSpectra,
-    generalised_aero_matrix,
-    in_vacuo_modes,
-    pk_solve,
-    pk_sweep,
-)
+from .pk import PKSweepResult, in_vacuo_modes, pk_solve, pk_sweep
 from .tracking import TrackedModes, assign_modes, assignment_cost, mac, track_modes
 
 __all__ = [
     "mac", "assignment_cost", "assign_modes", "track_modes", "TrackedModes",
-    "TabulatedSpectra", "GeneralisedAero", "generalised_aero_matrix", "in_vacuo_modes",
-    "PKResult", "PKSweepResult", "pk_solve", "pk_sweep",
-    "GResult", "g_method",
+    "FrequencyResponse", "GeneralisedAero", "generalised_aero_matrix", "in_vacuo_modes",
+    "PKSweepResult", "pk_solve", "pk_sweep",
+    "g_method", "coupled_frf", "cfrf_modes",
     "ModalIdResult", "matrix_pencil", "era",
 ]

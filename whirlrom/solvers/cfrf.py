@@ -14,75 +14,52 @@ rank one, ``R_n ~ v_n w_n^T``; its dominant left singular vector is the structur
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _eigen
 from .. import _validation as v
+from ..modes import Modes
 from ..propeller import OperatingPoint
-from .pk import GeneralisedAero, _StructuralMatrices, operating_point_of
+from .generalised_aero import GeneralisedAero, StructuralMatrices, operating_point_of
 
-__all__ = ["CFRFResult", "coupled_frf", "cfrf_modes"]
+__all__ = ["coupled_frf", "cfrf_modes"]
 
 log = logging.getLogger(__name__)
 
 
-@dataclass(frozen=True, eq=False)
-class CFRFResult(_eigen.EigenvalueMeasures):
-    """Poles of the fitted coupled frequency response.
-
-    Attributes
-    ----------
-    eigenvalues : ndarray, complex, shape (k,)
-        Fitted poles (1/s), all of them (conjugate pairs included).
-    shapes : ndarray, complex, shape (n_dofs, k)
-        Structural mode shape of each pole (dominant singular vector of its residue).
-    labels : tuple of str
-        ``'backward whirl'`` / ``'forward whirl'`` (pylon) or the dominant DOF for the
-        ``n_dofs`` strongest oscillatory poles (the structural modes), ``'propeller'`` for the rest.
-    strength : ndarray, shape (k,)
-        ``||R_n|| |lambda_n|`` relative to the largest: how strongly a pole shows in ``G``.
-    omega : ndarray, shape (n_freq,)
-        Grid of the coupled FRF, rad/s.
-    G : ndarray, complex, shape (n_freq, n_dofs, n_dofs)
-        The coupled FRF that was fitted.
-    fit : VectorFitResult
-    """
-
-    eigenvalues: np.ndarray
-    shapes: np.ndarray
-    labels: tuple[str, ...]
-    strength: np.ndarray
-    omega: np.ndarray
-    G: np.ndarray
-    fit: object
-
-
 def coupled_frf(structure, spectra, op: OperatingPoint | None = None, omega=None):
     """Coupled frequency response ``G[n_freq, n, n]`` (generalised coordinates per generalised
-    force) on ``omega`` (rad/s; default the spectra's grid).
+    force) on ``omega``.
 
     Parameters
     ----------
     structure : Pylon2DOF or ModalStructure
-    spectra : TransferMatrix
-        Hub spectra at ``op``.
+        The structure.
+    spectra : FrequencyResponse
+        Hub model at ``op`` (tabulated spectra or a model with ``transfer(omega)``).
     op : OperatingPoint, optional
-        Default ``spectra.operating_point``.
+        Default ``spectra.operating_point`` (or ``spectra.op``).
     omega : array_like, optional
-        Frequencies inside the tabulated band, rad/s.
+        Frequencies inside the band, rad/s (default: the spectra's sample grid; required for a
+        model without one).
 
     Returns
     -------
     omega : ndarray, shape (n_freq,)
+        The frequencies, rad/s.
     G : ndarray, complex, shape (n_freq, n, n)
+        The coupled frequency response.
     """
     op = operating_point_of(spectra, op)
     aero = GeneralisedAero(structure, spectra)
-    w = aero.omega if omega is None else v.omega_array("omega", omega)
-    Q = aero.Q(w) if omega is not None else aero.connection.generalised(np.asarray(spectra.H, complex))
-    st = _StructuralMatrices(structure, aero, op.rotor_speed)
+    if omega is None:
+        if not aero.tabulated:
+            raise ValueError(f"omega is required: {type(spectra).__name__} has no sample grid")
+        w = aero.omega
+    else:
+        w = v.omega_array("omega", omega)
+    Q = aero.Q(w)
+    st = StructuralMatrices(structure, aero, op.rotor_speed)
     s = 1j * w[:, None, None]
     Z = s**2 * st.M + s * st.D + st.K * (1.0 + 1j * st.g * np.sign(w)[:, None, None]) - Q
     return w, np.linalg.inv(Z)
@@ -97,17 +74,19 @@ def cfrf_modes(
     weighting: str = "sqrt",
     tol: float = 1e-5,
     max_poles: int = 40,
+    omega=None,
     **fit_options,
-) -> CFRFResult:
+) -> Modes:
     """Coupled poles from vector fitting of the coupled FRF (no stability enforcement).
 
     Parameters
     ----------
     structure : Pylon2DOF or ModalStructure
-    spectra : TransferMatrix
-        Hub spectra at ``op`` (e.g. pulse-identified).
+        The structure.
+    spectra : FrequencyResponse
+        Hub model at ``op``: pulse-identified spectra or any model with ``transfer(omega)``.
     op : OperatingPoint, optional
-        Default ``spectra.operating_point``.
+        Default ``spectra.operating_point`` (or ``spectra.op``).
     n_poles : int or 'auto', optional
         Order of the fit. Default ``4 n_dofs + 4`` (12 for the pitch/yaw pylon): two pole
         pairs per structural mode plus two pairs for propeller modes; spurious poles are
@@ -123,12 +102,23 @@ def cfrf_modes(
         note in the log.
     max_poles : int
         Largest order tried by ``n_poles='auto'``.
+    omega : array_like, optional
+        Frequencies of the coupled FRF, rad/s (default the spectra's sample grid; required
+        for a model without one).
     **fit_options
         Further keyword arguments of :func:`whirlrom.rational.vector_fit`.
 
     Returns
     -------
-    CFRFResult
+    Modes
+        Every fitted pole (conjugate pairs included, ``method='cfrf'``); ``shapes`` the
+        dominant left singular vector of each residue; labels ``'backward whirl'`` /
+        ``'forward whirl'`` (pylon) or the dominant DOF for the ``n_dofs`` strongest
+        oscillatory poles (the structural modes), ``'propeller'`` for the rest;
+        ``participation`` NaN (not known from ``G``); ``diagnostics['strength']``
+        ``||R_n|| |lambda_n|`` relative to the largest (how strongly a pole shows in ``G``);
+        ``details``: ``omega`` (grid of the FRF, rad/s), ``G`` (the fitted FRF), ``fit``
+        (the :class:`~whirlrom.rational.VectorFitResult`).
     """
     import warnings
 
@@ -138,14 +128,14 @@ def cfrf_modes(
 
     op = operating_point_of(spectra, op)
     v.choice("weighting", weighting, ("sqrt", "none", "relative"))
-    w, G = coupled_frf(structure, spectra, op)
+    w, G = coupled_frf(structure, spectra, op, omega)
     n = G.shape[1]
     if n_poles is None:
         n_poles = 4 * n + 4
     nrm = np.linalg.norm(G.reshape(w.size, -1), axis=1)
     nrm = np.where(nrm > 0, nrm, 1.0)
     weights = {"sqrt": 1.0 / np.sqrt(nrm), "none": None, "relative": 1.0 / nrm}[weighting]
-    s = spectra.abscissa + 1j * w if hasattr(spectra, "abscissa") else 1j * w
+    s = 1j * w
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FitWarning)
         fit = vector_fit(
@@ -175,6 +165,8 @@ def cfrf_modes(
             labels[i] = "forward whirl" if ratio[i] > 0 else "backward whirl"
         else:
             labels[i] = dofs[int(np.argmax(np.abs(shapes[:, i])))]
-    return CFRFResult(
-        eigenvalues=lam, shapes=shapes, labels=tuple(labels), strength=strength, omega=w, G=G, fit=fit
+    return Modes(
+        eigenvalues=lam, shapes=shapes, labels=tuple(labels), participation=np.full(lam.size, np.nan),
+        whirl_ratio=ratio, indices=np.arange(lam.size), dofs=dofs, method="cfrf",
+        diagnostics={"strength": strength}, details={"omega": w, "G": G, "fit": fit},
     )

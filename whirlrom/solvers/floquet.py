@@ -15,67 +15,18 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from .. import _eigen
 from .. import _validation as v
 from ..model import mbc
+from ..modes import Modes
 from ..propeller import OperatingPoint
 
-__all__ = ["FloquetResult", "floquet_analysis"]
+__all__ = ["floquet_analysis"]
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True, eq=False)
-class FloquetResult(_eigen.EigenvalueMeasures):
-    """Characteristic exponents of the coupled periodic system.
-
-    Attributes
-    ----------
-    op : OperatingPoint
-        Flight condition analysed.
-    period : float
-        Rotor period ``T = 2 pi / Omega``, s.
-    multipliers : ndarray, complex, shape (n,)
-        Eigenvalues of the monodromy matrix.
-    exponents : ndarray, complex, shape (n,)
-        Characteristic exponents with the resolved frequency, 1/s.
-    harmonic : ndarray of int, shape (n,)
-        The resolved ambiguity ``m``: ``exponents = principal + i m Omega``.
-    harmonic_share : ndarray, shape (n,)
-        Energy share of the dominant harmonic in the fixed-frame Floquet mode (1 for a
-        time-invariant equivalent, e.g. an isotropic rotor with N >= 3).
-    mode_shapes : ndarray, complex, shape (n, n)
-        Fixed-frame mode shapes (structure states, then multi-blade blade states), columns.
-    labels : tuple of str
-        Mode names by the rule of :class:`~whirlrom.coupling.CoupledSystem`.
-    structural_participation : ndarray, shape (n,)
-        Share of each mode in the structural states (``q`` and ``q'``, the first ``2 n_dofs``
-        rows of ``mode_shapes``): sum of the normalised participation factors, 0..1.
-    """
-
-    op: OperatingPoint
-    period: float
-    multipliers: np.ndarray
-    exponents: np.ndarray
-    harmonic: np.ndarray
-    harmonic_share: np.ndarray
-    mode_shapes: np.ndarray
-    labels: tuple[str, ...]
-    structural_participation: np.ndarray
-
-    @property
-    def eigenvalues(self) -> np.ndarray:
-        """Alias of :attr:`exponents` (same role as the eigenvalues of the LTI solvers)."""
-        return self.exponents
-
-    @property
-    def is_stable(self) -> bool:
-        return bool(np.all(np.abs(self.multipliers) < 1.0))
 
 
 def floquet_analysis(
@@ -86,7 +37,7 @@ def floquet_analysis(
     method: str = "variational",
     rtol: float = 1e-12,
     atol: float = 1e-14,
-) -> FloquetResult:
+) -> Modes:
     """Floquet analysis of ``coupled`` at ``op``.
 
     Parameters
@@ -113,9 +64,21 @@ def floquet_analysis(
 
     Returns
     -------
-    FloquetResult
+    Modes
+        Every characteristic exponent (``method='floquet'``): ``eigenvalues`` with the
+        resolved frequency (1/s), ``shapes`` the structural part ``q`` of the fixed-frame
+        Floquet modes (largest component 1), labels by the rule of
+        :class:`~whirlrom.coupling.CoupledSystem` (flap modes named by the propeller's mode
+        namer), ``participation`` the structural share. ``diagnostics``: ``multipliers``
+        (eigenvalues of the monodromy matrix), ``harmonic`` (the resolved ambiguity ``m``:
+        exponent = principal + i m Omega), ``harmonic_share`` (energy share of the dominant
+        harmonic in the fixed-frame mode; 1 for a time-invariant equivalent such as an
+        isotropic rotor with N >= 3). ``details``: ``op``, ``period`` (``T = 2 pi / Omega``,
+        s), ``state_shapes`` (nz, nz) (fixed-frame shapes of all states: structure, then
+        multi-blade blade states) and ``state_names``.
     """
-    from ..coupling.coupled_system import label_modes, participation
+    from ..coupling.coupled_system import label_modes, participation, whirl_ratio
+    from ..coupling.names import mode_namer_for
 
     if op.rotor_speed <= 0:
         raise ValueError(
@@ -163,25 +126,24 @@ def floquet_analysis(
     P = participation(shapes)
     Phi = np.asarray(coupled.structure.Phi, float)
     hub_rot = (Phi[[4, 5]] @ shapes[:n]).astype(complex)
-    labels = label_modes(
-        lam, P, tuple(coupled.structure.dofs), hub_rot, whirl_labels=bool(np.any(Phi[[4, 5]]))
-    )
-    from ..coupling.names import name_flap_modes
-
+    dofs = tuple(coupled.structure.dofs)
+    labels = label_modes(lam, P, dofs, hub_rot, whirl_labels=bool(np.any(Phi[[4, 5]])))
     prop_names = tuple(
         f"{s}_{c}" for s in coupled.propeller_model.equations.state_types for c in mbc.coordinate_names(N)
     )
-    labels = name_flap_modes(labels, lam, P, shapes, prop_names, offset=2 * n)
-    return FloquetResult(
-        op=op,
-        period=T,
-        multipliers=mu,
-        exponents=lam,
-        harmonic=m,
-        harmonic_share=share,
-        mode_shapes=shapes,
-        labels=labels,
-        structural_participation=P[: 2 * n].sum(axis=0),
+    namer = mode_namer_for(coupled.propeller_model.propeller, prop_names)
+    if namer is not None:
+        labels = tuple(namer.name_modes(labels, lam, P, shapes, prop_names, 2 * n))
+    q = shapes[:n]
+    ref = q[np.argmax(np.abs(q), axis=0), np.arange(nz)]
+    q = q / np.where(np.abs(ref) > 0, ref, 1.0)
+    return Modes(
+        eigenvalues=lam, shapes=q, labels=labels, participation=P[: 2 * n].sum(axis=0),
+        whirl_ratio=whirl_ratio(hub_rot[0], hub_rot[1], lam), indices=np.arange(nz),
+        dofs=dofs, method="floquet",
+        diagnostics={"multipliers": mu, "harmonic": m, "harmonic_share": share},
+        details={"op": op, "period": T, "state_shapes": shapes,
+                 "state_names": dofs + tuple(f"{d}_dot" for d in dofs) + prop_names},
     )
 
 

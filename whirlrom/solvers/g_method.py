@@ -32,79 +32,25 @@ from __future__ import annotations
 
 import logging
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import brentq
 
-from .. import _eigen
 from .. import _validation as v
+from ..modes import Modes
 from ..propeller import OperatingPoint
 from ..structure import check_structure
 from ..warnings import WhirlromWarning
-from .pk import (
-    GeneralisedAero,
-    _g_of,
-    _labels,
-    _normalise,
-    _PKMatrices,
-    _StructuralMatrices,
-    in_vacuo_modes,
-    operating_point_of,
-)
+from .generalised_aero import GeneralisedAero, StructuralMatrices, operating_point_of
+from .pk import _labels, _modes, _normalise, _PKMatrices, in_vacuo_modes
 from .tracking import assignment_cost, track_modes
 
-__all__ = ["GResult", "g_method"]
+__all__ = ["g_method"]
 
 logger = logging.getLogger(__name__)
 
 
-@dataclass(frozen=True, eq=False)
-class GResult:
-    """Roots found by the g-method, sorted by frequency.
-
-    Attributes
-    ----------
-    eigenvalues : ndarray, complex, shape (k,)
-        ``s = Re sigma + i w`` at the consistent points, 1/s.
-    frequency_hz : ndarray, shape (k,)
-        ``w / (2 pi)``, Hz.
-    damping_ratio : ndarray, shape (k,)
-        ``-Re s / |s|`` (positive = stable).
-    g : ndarray, shape (k,)
-        ``2 Re s / w`` (positive = unstable; +-inf for aperiodic roots).
-    eigenvectors : ndarray, complex, shape (n, k)
-        Mode shapes ``u`` (largest component 1).
-    labels : tuple of str
-        Mode names (whirl sense for Pylon2DOF, dominant DOF otherwise).
-    branch : ndarray of int, shape (k,)
-        Branch (column of ``sigma``) on which each root lies.
-    crossing : ndarray of int, shape (k,)
-        -1 when ``Im sigma`` falls through zero with increasing ``w`` (the regular case,
-        ``d Im sigma / dw ~ -1``), +1 when it rises, 0 for aperiodic roots at ``w = 0``.
-    omega : ndarray, shape (n_w,)
-        Frequencies of the sweep, rad/s.
-    sigma : ndarray, complex, shape (n_w, 2n)
-        Tracked branches ``sigma_j(w)``, 1/s (a V-g-like diagnostic).
-    """
-
-    eigenvalues: np.ndarray
-    frequency_hz: np.ndarray
-    damping_ratio: np.ndarray
-    g: np.ndarray
-    eigenvectors: np.ndarray
-    labels: tuple[str, ...]
-    branch: np.ndarray
-    crossing: np.ndarray
-    omega: np.ndarray
-    sigma: np.ndarray
-
-    def nearest(self, p) -> int:
-        """Index of the root closest to eigenvalue ``p`` (1/s)."""
-        return int(np.argmin(np.abs(self.eigenvalues - complex(p))))
-
-
-class _GCompanion(_StructuralMatrices):
+class _GCompanion(StructuralMatrices):
     """Companion matrices of the sigma problem at real frequencies (module notes)."""
 
     def __init__(self, structure, aero: GeneralisedAero, rotor_speed: float):
@@ -134,22 +80,24 @@ class _GCompanion(_StructuralMatrices):
 
 def g_method(structure, spectra, op: OperatingPoint | None = None, *, omega=None,
              weight: float = 1.0,
-             xtol: float = 1e-12, refine: bool = True) -> GResult:
+             xtol: float = 1e-12, refine: bool = True) -> Modes:
     """g-method at one operating point: all consistent roots in the frequency band.
 
     Parameters
     ----------
     structure : Structure
         ``Pylon2DOF``, ``ModalStructure`` or any object of the structure protocol.
-    spectra : TabulatedSpectra
-        Hub transfer matrix tabulated at this operating point (``omega`` in rad/s).
+    spectra : FrequencyResponse
+        Hub model at this operating point (``inputs``, ``outputs``, ``transfer(omega)``):
+        tabulated spectra or a model (:mod:`whirlrom.solvers.generalised_aero`).
     op : OperatingPoint, optional
         Operating point; ``op.rotor_speed`` (rad/s) sets ``G(Omega)``. Default:
-        ``spectra.operating_point``.
+        ``spectra.operating_point`` (or ``spectra.op``).
     omega : array_like, optional
         Increasing frequencies of the sweep, rad/s, inside the band (default: the table's own
-        frequencies). Roots are bracketed between consecutive points, so the grid must be
-        fine enough to separate roots of close frequency.
+        frequencies; required for a model without a sample grid). Roots are bracketed
+        between consecutive points, so the grid must be fine enough to separate roots of
+        close frequency.
     weight : float
         Weight of ``1 - MAC`` in the branch tracking.
     xtol : float
@@ -159,7 +107,13 @@ def g_method(structure, spectra, op: OperatingPoint | None = None, *, omega=None
 
     Returns
     -------
-    GResult
+    Modes
+        The consistent roots ``s = Re sigma + i w`` sorted by frequency (``method='g'``,
+        structural share 1); ``diagnostics``: ``branch`` (column of ``sigma`` the root lies
+        on) and ``crossing`` (-1 when ``Im sigma`` falls through zero with increasing ``w``,
+        the regular case; +1 when it rises; 0 for aperiodic roots at ``w = 0``);
+        ``details``: ``omega`` (the sweep grid, rad/s) and ``sigma`` (n_w, 2n) (the tracked
+        branches ``sigma_j(w)``, 1/s, a V-g-like diagnostic).
     """
     check_structure(structure)
     op = operating_point_of(spectra, op)
@@ -168,6 +122,9 @@ def g_method(structure, spectra, op: OperatingPoint | None = None, *, omega=None
     aero = GeneralisedAero(structure, spectra)
     lo, hi = aero.band
     if omega is None:
+        if not aero.tabulated:
+            raise ValueError(f"omega is required: {type(spectra).__name__} has no sample grid "
+                             "(give the frequencies of the g-method sweep, rad/s)")
         grid = aero.omega.copy()
     else:
         grid = v.omega_array("omega", omega)
@@ -181,9 +138,10 @@ def g_method(structure, spectra, op: OperatingPoint | None = None, *, omega=None
     lam, U = comp.roots(grid)  # (n_w, 2n), (n_w, n, 2n)
     # absolute scale of the branch distance: the structure's frequency scale, since sigma
     # itself passes through 0 at every root (a relative distance would be meaningless there)
-    scale = max(float(np.max(np.abs(in_vacuo_modes(structure, op.rotor_speed)[0]))), hi * 1e-3)
+    top = hi if aero.tabulated else float(grid[-1])
+    scale = max(float(np.max(np.abs(in_vacuo_modes(structure, op.rotor_speed)[0]))), top * 1e-3)
     tr = track_modes(list(lam), list(U), weight=weight, predict=True, scale=scale)
-    sig, shapes = tr.eigenvalues, tr.eigenvectors
+    sig, shapes = tr.eigenvalues, tr.shapes
     im = sig.imag
 
     roots, vecs, branches, cross = [], [], [], []
@@ -253,5 +211,5 @@ def g_method(structure, spectra, op: OperatingPoint | None = None, *, omega=None
         labels = ()
     if np.any(cr == 1):
         logger.info("g-method: %d root(s) with rising Im(sigma) crossing", int(np.sum(cr == 1)))
-    return GResult(eigenvalues=P, frequency_hz=_eigen.frequency_hz(P), damping_ratio=_eigen.damping_ratio(P),
-                   g=_g_of(P), eigenvectors=Uv, labels=labels, branch=br, crossing=cr, omega=grid, sigma=sig)
+    return _modes(structure, P, Uv, labels, "g", diagnostics={"branch": br, "crossing": cr},
+                  details={"omega": grid, "sigma": sig})

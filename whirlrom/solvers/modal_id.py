@@ -36,8 +36,10 @@ logger = logging.getLogger(__name__)
 
 @dataclass(frozen=True, eq=False)
 class ModalIdResult:
-    """Identified modes of a free-decay record, sorted by frequency.
+    """Identified modes of a free-decay record, sorted by frequency (read-only arrays).
 
+    A model of the record (poles and residues per channel, :meth:`reconstruct`), not a
+    solution of a coupled system: the solvers' mode type is :class:`whirlrom.modes.Modes`.
     For real records each complex-conjugate pair is listed once (``Im lambda > 0``) and real
     poles once.
 
@@ -86,6 +88,12 @@ class ModalIdResult:
     all_residues: np.ndarray
     dt: float
     real_record: bool = True
+
+    def __post_init__(self):
+        for name in ("poles", "residues", "all_poles", "all_residues"):
+            object.__setattr__(self, name, v.frozen_array(getattr(self, name), complex))
+        for name in ("frequency_hz", "damping_ratio", "amplitudes", "phases", "singular_values"):
+            object.__setattr__(self, name, v.frozen_array(getattr(self, name), float))
 
     def reconstruct(self, n_samples: int) -> np.ndarray:
         """Model response ``y[n_samples, n_channels]`` at ``t_k = k dt`` (real for real

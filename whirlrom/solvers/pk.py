@@ -1,11 +1,12 @@
-"""pk-method on tabulated hub spectra (dimensional form).
+"""pk-method on hub spectra or hub models (dimensional form).
 
 The flutter equation of a structure with hub mode shapes ``Phi`` and the propeller's hub
 transfer matrix ``H(s)`` (DESIGN.md Eq. 3) is
 
     [M p^2 + D(Omega) p + K (1 + i g) - Q(p)] u = 0,   Q(s) = Phi_out^T H(s) Phi_in.
 
-``H`` is known only on the imaginary axis, tabulated. At a trial frequency ``w`` the pk-method
+``H`` is used only on the imaginary axis (tabulated spectra or any model with ``transfer``,
+:mod:`whirlrom.solvers.generalised_aero`). At a trial frequency ``w`` the pk-method
 (Hassig 1971; METHODS.md section 3) splits ``Q(i w) = Q_R + i Q_I`` and approximates
 ``Q(p) ~ Q_R + (Q_I / w) p`` (exact at ``p = i w``), which gives the real eigenproblem
 
@@ -24,24 +25,20 @@ import logging
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
 
 import numpy as np
 import scipy.linalg
 
-from .. import _eigen
 from .. import _validation as v
-from ..coupling.coupled_system import connect_hub, label_modes, participation
+from ..coupling.coupled_system import label_modes, participation, whirl_ratio
+from ..modes import Modes
 from ..propeller import OperatingPoint
 from ..structure import check_structure
 from ..warnings import AssumptionWarning, WhirlromWarning
+from .generalised_aero import GeneralisedAero, StructuralMatrices, operating_point_of
 from .tracking import assignment_cost, mac
 
 __all__ = [
-    "TabulatedSpectra",
-    "GeneralisedAero",
-    "generalised_aero_matrix",
-    "PKResult",
     "PKSweepResult",
     "pk_solve",
     "pk_sweep",
@@ -49,140 +46,6 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
-
-
-@runtime_checkable
-class TabulatedSpectra(Protocol):
-    """What the frequency-domain solvers need from a tabulated hub transfer matrix.
-
-    Attributes
-    ----------
-    omega : ndarray, shape (n_freq,)
-        Angular frequencies, rad/s, increasing.
-    H : ndarray, complex, shape (n_freq, n_out, n_in)
-        ``H[k, i, j] = dF_i / dX_j`` at ``omega[k]``.
-    inputs : tuple of str
-        Hub DOF labels of the columns.
-    outputs : tuple of str
-        Load labels of the rows.
-    """
-
-    omega: np.ndarray
-    H: np.ndarray
-    inputs: tuple[str, ...]
-    outputs: tuple[str, ...]
-
-    def at(self, omega) -> np.ndarray:
-        """Interpolated ``H[len(omega), n_out, n_in]`` at angular frequencies ``omega``."""
-        ...
-
-
-def operating_point_of(spectra, op) -> OperatingPoint:
-    """``op``, or the spectra's own ``operating_point`` when ``op`` is None."""
-    if op is None:
-        op = getattr(spectra, "operating_point", None)
-        if op is None:
-            raise ValueError("op is required: the spectra carry no operating_point")
-    if not isinstance(op, OperatingPoint):
-        raise TypeError(f"op must be a whirlrom.OperatingPoint, got {type(op).__name__}")
-    return op
-
-
-class GeneralisedAero:
-    """Generalised aerodynamic matrix ``Q(i w) = Phi_out^T H(i w) Phi_in`` of tabulated spectra.
-
-    Parameters
-    ----------
-    structure : Structure
-        Provides the hub mode shapes ``Phi[6, n]``; the same label checks as
-        :class:`whirlrom.coupling.CoupledSystem` apply (:func:`whirlrom.coupling.connect_hub`).
-    spectra : TabulatedSpectra
-        Tabulated hub transfer matrix (``.omega``, ``.H``, ``.inputs``, ``.outputs``,
-        ``.at(omega)``).
-    """
-
-    def __init__(self, structure, spectra):
-        check_structure(structure)
-        for attr in ("omega", "H", "inputs", "outputs", "at"):
-            if not hasattr(spectra, attr):
-                raise TypeError(
-                    f"spectra must provide {attr!r} (omega, H, inputs, outputs, at(omega)), "
-                    f"got {type(spectra).__name__}"
-                )
-        omega = v.omega_array("spectra.omega", spectra.omega)
-        if omega.size < 2 or np.any(np.diff(omega) <= 0):
-            raise ValueError(
-                "spectra.omega must be strictly increasing with at least 2 samples "
-                f"(rad/s), got {omega.size} samples"
-            )
-        if omega[0] < 0:
-            raise ValueError(f"spectra.omega must be >= 0 rad/s, got omega[0] = {omega[0]}")
-        H = np.asarray(spectra.H)
-        shape = (omega.size, len(spectra.outputs), len(spectra.inputs))
-        if H.shape != shape:
-            raise ValueError(f"spectra.H must have shape (n_freq, n_out, n_in) = {shape}, got {H.shape}")
-        self.structure = structure
-        self.spectra = spectra
-        self.omega = omega
-        self.connection = connect_hub(
-            np.asarray(structure.Phi, float), spectra.inputs, spectra.outputs, model="spectra"
-        )
-
-    @property
-    def band(self) -> tuple[float, float]:
-        """Tabulated band ``(omega_min, omega_max)``, rad/s."""
-        return float(self.omega[0]), float(self.omega[-1])
-
-    def Q(self, omega) -> np.ndarray:
-        """``Q[len(omega), n, n]`` at angular frequencies ``omega`` (rad/s, inside the band)."""
-        w = np.atleast_1d(np.asarray(omega, float))
-        H = np.asarray(self.spectra.at(w))
-        if H.shape[0] != w.size:
-            raise ValueError(f"spectra.at returned shape {H.shape} for {w.size} frequencies")
-        return self.connection.generalised(H.astype(complex))
-
-    def _spacing(self, w: np.ndarray) -> np.ndarray:
-        """Local table spacing at ``w`` (rad/s): the finite-difference step."""
-        idx = np.clip(np.searchsorted(self.omega, w), 1, self.omega.size - 1)
-        return self.omega[idx] - self.omega[idx - 1]
-
-    def dQ_domega(self, omega) -> np.ndarray:
-        """``dQ/dw[len(omega), n, n]`` (per rad/s) by central differences of the interpolant.
-
-        The step is the local table spacing, one-sided at the band edges; exact for spectra
-        linear in ``w`` (e.g. quasi-steady ``K + i w D``).
-        """
-        w = np.atleast_1d(np.asarray(omega, float))
-        h = self._spacing(w)
-        lo, hi = self.band
-        wp = np.minimum(w + h, hi)
-        wm = w - h
-        # A real system has Q(-i w) = conj Q(i w): below a band that starts at 0 the stencil
-        # is mirrored, so that dQ/dw(0) = i Im Q(i h) / h is purely imaginary as it must be.
-        mirror = (wm < lo) & (lo == 0.0)
-        wm = np.where(mirror, wm, np.maximum(wm, lo))
-        Qp = self.Q(wp)
-        Qm = self.Q(np.abs(wm))
-        Qm = np.where(mirror[:, None, None], Qm.conj(), Qm)
-        return (Qp - Qm) / (wp - wm)[:, None, None]
-
-
-def generalised_aero_matrix(structure, spectra, omega=None) -> np.ndarray:
-    """``Q[n_freq, n, n] = Phi_out^T H(i w) Phi_in`` (N m/rad-like, generalised units).
-
-    Parameters
-    ----------
-    structure : Structure
-        Structure with hub mode shapes ``Phi[6, n]``.
-    spectra : TabulatedSpectra
-        Tabulated hub transfer matrix.
-    omega : array_like, optional
-        Angular frequencies, rad/s (default: the tabulated ``spectra.omega``).
-    """
-    ga = GeneralisedAero(structure, spectra)
-    if omega is None:
-        return ga.connection.generalised(np.asarray(spectra.H, complex))
-    return ga.Q(v.omega_array("omega", omega))
 
 
 def in_vacuo_modes(structure, rotor_speed: float) -> tuple[np.ndarray, np.ndarray]:
@@ -211,80 +74,22 @@ def in_vacuo_modes(structure, rotor_speed: float) -> tuple[np.ndarray, np.ndarra
     return lam[order], V[:n, order]
 
 
-@dataclass(frozen=True, eq=False)
-class PKResult:
-    """Converged pk roots, one per tracked structural mode.
-
-    Attributes
-    ----------
-    eigenvalues : ndarray, complex, shape (k,)
-        ``p``, 1/s.
-    frequency_hz : ndarray, shape (k,)
-        ``Im p / (2 pi)``, Hz.
-    damping_ratio : ndarray, shape (k,)
-        ``-Re p / |p|`` (positive = stable).
-    g : ndarray, shape (k,)
-        ``2 Re p / |Im p|`` (V-g convention, positive = unstable; +-inf for aperiodic roots).
-    iterations : ndarray of int, shape (k,)
-    converged : ndarray of bool, shape (k,)
-    eigenvectors : ndarray, complex, shape (n, k)
-        Mode shapes ``u`` (largest component 1).
-    labels : tuple of str
-        Mode names (whirl sense for Pylon2DOF, dominant DOF otherwise).
-    """
-
-    eigenvalues: np.ndarray
-    frequency_hz: np.ndarray
-    damping_ratio: np.ndarray
-    g: np.ndarray
-    iterations: np.ndarray
-    converged: np.ndarray
-    eigenvectors: np.ndarray
-    labels: tuple[str, ...]
-
-    @property
-    def omega(self) -> np.ndarray:
-        """``Im p``, rad/s."""
-        return self.eigenvalues.imag
-
-
-def _g_of(p: np.ndarray) -> np.ndarray:
-    p = np.asarray(p, complex)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        g = 2.0 * p.real / np.abs(p.imag)
-    g = np.where(np.isnan(g), 0.0, g)
-    return g
-
-
 def _normalise(u: np.ndarray) -> np.ndarray:
     k = np.argmax(np.abs(u), axis=0)
     ref = u[k, np.arange(u.shape[1])]
     return u / np.where(np.abs(ref) > 0, ref, 1.0)
 
 
-class _StructuralMatrices:
-    """``M``, ``K``, ``D(rotor_speed)`` (float arrays, (n, n)) and the hysteretic ``g`` of a
-    structure at one rotor speed (rad/s), with the generalised aerodynamics ``aero``: what the
-    frequency-domain solvers (pk, g, cFRF) assemble their matrices from."""
-
-    def __init__(self, structure, aero: GeneralisedAero, rotor_speed: float):
-        self.M = np.asarray(structure.M, float)
-        self.K = np.asarray(structure.K, float)
-        self.D = np.asarray(structure.D(rotor_speed), float)
-        self.g = float(getattr(structure, "structural_damping", 0.0))
-        self.aero = aero
-        self.n = self.M.shape[0]
-
-
-class _PKMatrices(_StructuralMatrices):
+class _PKMatrices(StructuralMatrices):
     """Builds the pk state matrix at a trial frequency (shared by the iterations)."""
 
     def __init__(self, structure, aero: GeneralisedAero, rotor_speed: float):
         super().__init__(structure, aero, rotor_speed)
         lo, hi = aero.band
         self.lo, self.hi = lo, hi
-        # below this frequency Q_I / w is replaced by its limit dQ_I/dw (w -> 0)
-        self.w_tiny = 1e-9 * hi
+        # below this frequency Q_I / w is replaced by its limit dQ_I/dw (w -> 0); without a
+        # band edge the structure's frequency scale stands in for it
+        self.w_tiny = 1e-9 * (hi if aero.tabulated else aero._w_ref)
         self.below_band = False
 
     def matrix(self, w: float) -> np.ndarray:
@@ -371,18 +176,20 @@ def pk_solve(
     max_iter: int = 100,
     weight: float = 1.0,
     relaxation: float = 1.0,
-) -> PKResult:
+) -> Modes:
     """pk-method at one operating point, for every structural mode.
 
     Parameters
     ----------
     structure : Structure
         ``Pylon2DOF``, ``ModalStructure`` or any object of the structure protocol.
-    spectra : TabulatedSpectra
-        Hub transfer matrix tabulated at this operating point (``omega`` in rad/s).
+    spectra : FrequencyResponse
+        Hub model at this operating point: anything with ``inputs``, ``outputs`` and
+        ``transfer(omega)`` (a ``TransferMatrix``, ``PropellerROM``, ``HubStateSpace``,
+        ``LinearPropeller``, Houbolt-Reed derivatives); tabulated spectra bound the band.
     op : OperatingPoint, optional
         Operating point of the spectra; ``op.rotor_speed`` (rad/s) sets ``G(Omega)``.
-        Default: ``spectra.operating_point`` (as carried by a ``TransferMatrix``).
+        Default: ``spectra.operating_point`` (or ``spectra.op``).
     initial : array_like, complex, shape (k,), optional
         Starting eigenvalues (1/s) of the modes to follow; default: the ``n`` in-vacuo
         structural roots at this rotor speed (:func:`in_vacuo_modes`).
@@ -402,7 +209,9 @@ def pk_solve(
 
     Returns
     -------
-    PKResult
+    Modes
+        One root per tracked mode (``method='pk'``, structural share 1); ``diagnostics``
+        ``iterations`` (int) and ``converged`` (bool) per mode.
     """
     check_structure(structure)
     op = operating_point_of(spectra, op)
@@ -469,16 +278,7 @@ def pk_solve(
     _warn_duplicates(P, U, "pk")
     U = _normalise(U)
     labels = _labels(structure, P, U, mats)
-    return PKResult(
-        eigenvalues=P,
-        frequency_hz=_eigen.frequency_hz(P),
-        damping_ratio=_eigen.damping_ratio(P),
-        g=_g_of(P),
-        iterations=its,
-        converged=conv,
-        eigenvectors=U,
-        labels=labels,
-    )
+    return _modes(structure, P, U, labels, "pk", diagnostics={"iterations": its, "converged": conv})
 
 
 def _aero_corrected_start(mats: _PKMatrices, p0: np.ndarray, u0: np.ndarray):
@@ -518,6 +318,15 @@ def _warn_duplicates(P: np.ndarray, U: np.ndarray, who: str) -> None:
                 )
 
 
+def _modes(structure, P, U, labels, method: str, *, diagnostics=None, details=None) -> Modes:
+    """:class:`Modes` of the structural roots ``P`` with shapes ``U`` (pk, g, cFRF)."""
+    rot = (np.asarray(structure.Phi, float) @ U)[4:6]
+    return Modes(eigenvalues=P, shapes=U, labels=labels, participation=np.ones(P.size),
+                 whirl_ratio=whirl_ratio(rot[0], rot[1], P), indices=np.arange(P.size),
+                 dofs=tuple(structure.dofs), method=method, diagnostics=diagnostics or {},
+                 details=details or {})
+
+
 def _labels(structure, P: np.ndarray, U: np.ndarray, mats: _PKMatrices) -> tuple[str, ...]:
     """Labels from the participation factors of each root in its own pk matrix."""
     n = mats.n
@@ -542,23 +351,65 @@ class PKSweepResult:
 
     Attributes
     ----------
+    steps : tuple of Modes
+        The pk result of every step (:func:`pk_solve`).
     eigenvalues : ndarray, complex, shape (n_steps, n_modes)
-    frequency_hz, damping_ratio, g : ndarray, shape (n_steps, n_modes)
-    iterations : ndarray of int, shape (n_steps, n_modes)
-    converged : ndarray of bool, shape (n_steps, n_modes)
-    eigenvectors : ndarray, complex, shape (n_steps, n, n_modes)
+        Roots, 1/s.
+    shapes : ndarray, complex, shape (n_steps, n, n_modes)
+        Structural mode shapes.
     labels : tuple of tuple of str
         Labels per step.
+    converged : ndarray of bool, shape (n_steps, n_modes)
+        Whether each root converged.
     """
 
-    eigenvalues: np.ndarray
-    frequency_hz: np.ndarray
-    damping_ratio: np.ndarray
-    g: np.ndarray
-    iterations: np.ndarray
-    converged: np.ndarray
-    eigenvectors: np.ndarray
-    labels: tuple[tuple[str, ...], ...]
+    steps: tuple
+
+    def __post_init__(self):
+        object.__setattr__(self, "steps", tuple(self.steps))
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        """Roots per step and mode, 1/s, (n_steps, n_modes)."""
+        return self._stack(lambda r: r.eigenvalues)
+
+    @property
+    def shapes(self) -> np.ndarray:
+        """Structural shapes per step, (n_steps, n, n_modes)."""
+        return self._stack(lambda r: r.shapes)
+
+    @property
+    def frequency_hz(self) -> np.ndarray:
+        """Damped frequencies, Hz, (n_steps, n_modes)."""
+        return self._stack(lambda r: r.frequency_hz)
+
+    @property
+    def damping_ratio(self) -> np.ndarray:
+        """Damping ratios, (n_steps, n_modes)."""
+        return self._stack(lambda r: r.damping_ratio)
+
+    @property
+    def g(self) -> np.ndarray:
+        """``2 Re p / |Im p|``, (n_steps, n_modes)."""
+        return self._stack(lambda r: r.g)
+
+    @property
+    def iterations(self) -> np.ndarray:
+        """pk iterations, (n_steps, n_modes)."""
+        return self._stack(lambda r: r.diagnostics["iterations"])
+
+    @property
+    def converged(self) -> np.ndarray:
+        """Convergence flags, (n_steps, n_modes)."""
+        return self._stack(lambda r: r.diagnostics["converged"])
+
+    @property
+    def labels(self) -> tuple[tuple[str, ...], ...]:
+        """Labels per step."""
+        return tuple(r.labels for r in self.steps)
+
+    def _stack(self, get) -> np.ndarray:
+        return v.frozen_array(np.stack([get(r) for r in self.steps]), None, copy=False)
 
 
 def pk_sweep(
@@ -569,8 +420,9 @@ def pk_sweep(
     Parameters
     ----------
     structure : Structure
-    spectra : sequence of TabulatedSpectra
-        One tabulated hub transfer matrix per operating point.
+        Structure of every step.
+    spectra : sequence of FrequencyResponse
+        One hub model (tabulated spectra or model) per operating point.
     ops : sequence of OperatingPoint, optional
         Operating points (same length as ``spectra``); default: each spectrum's own
         ``operating_point``.
@@ -594,15 +446,5 @@ def pk_sweep(
     for tm, op in zip(spectra, ops, strict=True):
         r = pk_solve(structure, tm, op, initial=p0, initial_shapes=u0, **kwargs)
         results.append(r)
-        p0, u0 = r.eigenvalues, r.eigenvectors
-    stack = lambda name: np.stack([getattr(r, name) for r in results])  # noqa: E731
-    return PKSweepResult(
-        eigenvalues=stack("eigenvalues"),
-        frequency_hz=stack("frequency_hz"),
-        damping_ratio=stack("damping_ratio"),
-        g=stack("g"),
-        iterations=stack("iterations"),
-        converged=stack("converged"),
-        eigenvectors=stack("eigenvectors"),
-        labels=tuple(r.labels for r in results),
-    )
+        p0, u0 = r.eigenvalues, r.shapes
+    return PKSweepResult(steps=tuple(results))

@@ -138,13 +138,14 @@ def assign_modes(prev_eigs, prev_vecs, eigs, vecs, weight: float = 1.0,
 
 @dataclass(frozen=True, eq=False)
 class TrackedModes(_eigen.EigenvalueMeasures):
-    """Modes followed consistently over a sequence of steps.
+    """Modes followed consistently over a sequence of steps (read-only arrays).
 
     Attributes
     ----------
     eigenvalues : ndarray, complex, shape (n_steps, n_modes)
         Column ``j`` is the same physical mode at every step.
-    eigenvectors : ndarray, complex, shape (n_steps, n_dof, n_modes) or None
+    shapes : ndarray, complex, shape (n_steps, n_dof, n_modes) or None
+        The mode shapes given, in the tracked order (None without them).
     order : ndarray of int, shape (n_steps, n_modes)
         Index of each tracked mode in the arrays given at that step.
     cost : ndarray, shape (n_steps, n_modes)
@@ -153,12 +154,19 @@ class TrackedModes(_eigen.EigenvalueMeasures):
     """
 
     eigenvalues: np.ndarray
-    eigenvectors: np.ndarray | None
+    shapes: np.ndarray | None
     order: np.ndarray
     cost: np.ndarray
 
+    def __post_init__(self):
+        object.__setattr__(self, "eigenvalues", v.frozen_array(self.eigenvalues, complex))
+        if self.shapes is not None:
+            object.__setattr__(self, "shapes", v.frozen_array(self.shapes, complex))
+        object.__setattr__(self, "order", v.frozen_array(self.order, np.int64))
+        object.__setattr__(self, "cost", v.frozen_array(self.cost, float))
 
-def track_modes(eigenvalues: Sequence, eigenvectors: Sequence | None = None, *,
+
+def track_modes(eigenvalues: Sequence, shapes: Sequence | None = None, *,
                 weight: float = 1.0, modes=None, predict: bool = True,
                 scale: float | None = None) -> TrackedModes:
     """Follow modes through a sequence of eigen-solutions.
@@ -167,8 +175,8 @@ def track_modes(eigenvalues: Sequence, eigenvectors: Sequence | None = None, *,
     ----------
     eigenvalues : sequence of array_like, complex
         ``eigenvalues[k]`` has shape (m_k,), in any order (e.g. LAPACK's), at step k.
-    eigenvectors : sequence of array_like, optional
-        ``eigenvectors[k]`` has shape (n_dof, m_k), columns matching ``eigenvalues[k]``
+    shapes : sequence of array_like, optional
+        ``shapes[k]`` has shape (n_dof, m_k), columns matching ``eigenvalues[k]``
         (e.g. the structural part of the coupled eigenvectors). ``None``: eigenvalues only.
     weight : float
         Weight of ``1 - MAC`` in the cost (see :func:`assignment_cost`).
@@ -188,9 +196,8 @@ def track_modes(eigenvalues: Sequence, eigenvectors: Sequence | None = None, *,
     n_steps = len(eigenvalues)
     if n_steps == 0:
         raise ValueError("eigenvalues must contain at least one step")
-    if eigenvectors is not None and len(eigenvectors) != n_steps:
-        raise ValueError(f"eigenvectors must have one entry per step ({n_steps}), got "
-                         f"{len(eigenvectors)}")
+    if shapes is not None and len(shapes) != n_steps:
+        raise ValueError(f"shapes must have one entry per step ({n_steps}), got {len(shapes)}")
     lam0 = np.atleast_1d(np.asarray(eigenvalues[0], complex))
     sel = np.arange(lam0.size) if modes is None else np.asarray(modes, int)
     if sel.ndim != 1 or sel.size == 0 or sel.min() < 0 or sel.max() >= lam0.size:
@@ -203,8 +210,8 @@ def track_modes(eigenvalues: Sequence, eigenvectors: Sequence | None = None, *,
     vec_out = None
     lam_out[0] = lam0[sel]
     order[0] = sel
-    if eigenvectors is not None:
-        V0 = _as_columns("eigenvectors[0]", eigenvectors[0])
+    if shapes is not None:
+        V0 = _as_columns("shapes[0]", shapes[0])
         vec_out = np.empty((n_steps, V0.shape[0], k), complex)
         vec_out[0] = V0[:, sel]
     for s in range(1, n_steps):
@@ -213,8 +220,8 @@ def track_modes(eigenvalues: Sequence, eigenvectors: Sequence | None = None, *,
         if predict and s >= 2:
             ref = 2.0 * lam_out[s - 1] - lam_out[s - 2]
         Vs = prev_v = None
-        if eigenvectors is not None:
-            Vs = _as_columns(f"eigenvectors[{s}]", eigenvectors[s])
+        if shapes is not None:
+            Vs = _as_columns(f"shapes[{s}]", shapes[s])
             prev_v = vec_out[s - 1]
         c = assignment_cost(ref, prev_v, lam, Vs, weight=weight, scale=scale)
         if c.shape[1] < k:
@@ -227,4 +234,4 @@ def track_modes(eigenvalues: Sequence, eigenvectors: Sequence | None = None, *,
         lam_out[s] = lam[o]
         if Vs is not None:
             vec_out[s] = Vs[:, o]
-    return TrackedModes(eigenvalues=lam_out, eigenvectors=vec_out, order=order, cost=cost)
+    return TrackedModes(eigenvalues=lam_out, shapes=vec_out, order=order, cost=cost)
