@@ -206,21 +206,130 @@ def test_label_checks():
 
 
 def test_propeller_providers():
+    """A hub model is a HubStateSpace or has hub_state_space() returning one."""
     om = 60.0
     op = reference.operating_point(om)
 
-    class WithOp:
-        def hub_state_space(self, op):
-            return lag_model(op.rotor_speed)
-
-    class NoArg:
+    class Provider:
         def hub_state_space(self):
             return lag_model(om)
 
+    class Wrong:
+        def hub_state_space(self):
+            return np.eye(2)
+
     p = reference.pylon()
     ref = CoupledSystem(p, lag_model(om), op).eigenvalues
-    assert np.array_equal(CoupledSystem(p, WithOp(), op).eigenvalues, ref)
-    assert np.array_equal(CoupledSystem(p, NoArg(), op).eigenvalues, ref)
+    assert np.array_equal(CoupledSystem(p, Provider(), op).eigenvalues, ref)
+    with pytest.raises(TypeError, match="must return a HubStateSpace"):
+        CoupledSystem(p, Wrong(), op)
+
+
+def _with_control_input(hub, b0, d0, extra_output=None):
+    """The hub model with one more input 'pitch_1c' (no derivative terms) and, optionally, an
+    output 'thrust_like' that is not a hub load."""
+    n, (p, m) = hub.n_states, hub.shape
+    B = np.concatenate([hub.B, np.zeros((3, n, 1))], axis=2)
+    B[0, :, m] = b0
+    D = np.concatenate([hub.D, np.zeros((3, p, 1))], axis=2)
+    D[0, :, m] = d0
+    C, outputs = hub.C, hub.outputs
+    if extra_output is not None:
+        C = np.vstack([C, extra_output[0]])
+        D = np.concatenate([D, extra_output[1][:, None, :]], axis=1)
+        outputs = outputs + ("thrust_like",)
+    return HubStateSpace(hub.A, B, C, D, inputs=hub.inputs + ("pitch_1c",), outputs=outputs,
+                         states=hub.states)
+
+
+def test_pass_through_labels_leave_the_coupled_system_unchanged():
+    """Inputs that are not hub DOFs (a control input) are held at zero in the free problem and
+    outputs that are not hub loads load nothing: the coupled eigenvalues are bitwise those of
+    the model without them."""
+    om = 80.0
+    p = reference.pylon()
+    op = reference.operating_point(om)
+    hub = lag_model(om, mass=0.5)
+    rng = np.random.default_rng(3)
+    ext = _with_control_input(hub, b0=[2.0], d0=rng.normal(size=4) * 1e3,
+                              extra_output=(rng.normal(size=(1, 1)), rng.normal(size=(3, 5))))
+    a, b = CoupledSystem(p, hub, op), CoupledSystem(p, ext, op)
+    assert b.connection.passthrough_inputs == ("pitch_1c",)
+    assert b.connection.passthrough_outputs == ("thrust_like",)
+    assert np.array_equal(a.eigenvalues, b.eigenvalues)
+    assert a.mode_labels == b.mode_labels
+    # labels are free strings now, but still distinct and non-empty
+    with pytest.raises(ValueError, match="distinct"):
+        HubStateSpace(np.zeros((0, 0)), np.zeros((3, 0, 2)), np.zeros((1, 0)), np.zeros((3, 1, 2)),
+                      inputs=("y", "y"), outputs=("Fy",))
+    with pytest.raises(ValueError, match="non-empty"):
+        HubStateSpace(np.zeros((0, 0)), np.zeros((3, 0, 1)), np.zeros((1, 0)), np.zeros((3, 1, 1)),
+                      inputs=("",), outputs=("Fy",))
+
+
+def test_control_input_response_matches_direct_solution():
+    """to_control takes the pass-through input: its response equals the direct solution of the
+    coupled frequency-domain equations [-w^2 M + i w D + K - Q(w)] q = Phi^T (C x + D0 u) with
+    the hub states driven by the control input too (H_u(s) = C (sI - A)^-1 b0 + d0)."""
+    import control
+
+    om = 70.0
+    p = reference.pylon()
+    hub = lag_model(om, mass=0.5)
+    d0 = np.array([40.0, -25.0, 300.0, 150.0])
+    ext = _with_control_input(hub, b0=[3.0], d0=d0)
+    cs = CoupledSystem(p, ext, reference.operating_point(om))
+    sys = cs.to_control()
+    assert isinstance(sys, control.StateSpace)
+    assert sys.input_labels == ["Q_theta", "Q_psi", "pitch_1c"]
+    conn = connect_hub(p.Phi, hub.inputs, hub.outputs)
+    w = np.array([4.0, 19.0, 33.0])
+    Q = conn.generalised(hub.transfer(w))
+    Hu = ext.transfer(w)[:, :, -1]  # hub loads per unit control input, (n_w, 4)
+    G = np.array(sys(1j * w))
+    for k, wk in enumerate(w):
+        Z = -wk**2 * p.M + 1j * wk * p.D(om) + p.K - Q[k]
+        q = np.linalg.solve(Z, conn.phi_out.T @ Hu[k])
+        # tolerance: a 2x2 solve against the state-space resolvent, round-off level
+        assert G[:2, 2, k] == pytest.approx(q, rel=1e-9)
+    with pytest.raises(ValueError, match="derivative terms"):
+        B = np.array(ext.B)
+        B[1, 0, -1] = 1.0
+        CoupledSystem(p, HubStateSpace(ext.A, B, ext.C, ext.D, inputs=ext.inputs, outputs=ext.outputs),
+                      reference.operating_point(om)).to_control()
+
+
+class _TagLightlyDamped:
+    """Test namer: renames the 'propeller' modes whose lag-state participation exceeds 0.5."""
+
+    def __init__(self):
+        self.calls = []
+
+    def name_modes(self, labels, eigenvalues, participation, shapes, state_names, offset):
+        self.calls.append((len(labels), participation.shape, shapes.shape, tuple(state_names), offset))
+        row = offset + list(state_names).index("lag")
+        return tuple("lag mode" if lab == "propeller" and participation[row, j] > 0.5 else lab
+                     for j, lab in enumerate(labels))
+
+
+def test_mode_namer_hook_renames_propeller_modes():
+    om = 60.0
+    hub = lag_model(om)
+    namer = _TagLightlyDamped()
+    named = HubStateSpace(hub.A, hub.B, hub.C, hub.D, inputs=hub.inputs, outputs=hub.outputs,
+                          states=hub.states, mode_namer=namer)
+    p = reference.pylon()
+    op = reference.operating_point(om)
+    plain, cs = CoupledSystem(p, hub, op), CoupledSystem(p, named, op)
+    i = plain.mode_labels.index("propeller")
+    assert cs.mode_labels[i] == "lag mode"
+    assert [lab for j, lab in enumerate(cs.mode_labels) if j != i] == [
+        lab for j, lab in enumerate(plain.mode_labels) if j != i]
+    assert namer.calls == [(5, (5, 5), (5, 5), ("lag",), 4)]
+    assert "lag mode" in cs.modes(upper=False).labels
+    with pytest.raises(TypeError, match="name_modes"):
+        HubStateSpace(hub.A, hub.B, hub.C, hub.D, inputs=hub.inputs, outputs=hub.outputs,
+                      mode_namer=object())
 
 
 def test_to_control_matches_direct_frequency_response():

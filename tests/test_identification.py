@@ -383,7 +383,7 @@ def test_exponential_window_samples_h_at_a_plus_i_omega(op):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", StabilityWarning)
         lin = model.linearize(op)
-    assert lin.poles.real.max() > 0
+    assert lin.poles().real.max() > 0
     tm = _clean_identify(model, op, Pulse(exponential_window=a, symmetric=True))
     assert tm.provenance["exponential_window"] == a
     cols = [HUB_DOFS.index(d) for d in IN_PLANE]

@@ -12,15 +12,17 @@ from whirlrom import reference
 from whirlrom.coupling import CoupledSystem
 from whirlrom.hub_model import HubStateSpace
 from whirlrom.labels import HUB_DOFS, HUB_LOADS
+from whirlrom.model.propeller_model import PropellerModel
 from whirlrom.propeller import OperatingPoint
 from whirlrom.solvers import (
-    TabulatedSpectra,
+    FrequencyResponse,
     g_method,
     generalised_aero_matrix,
     pk_solve,
     pk_sweep,
 )
 from whirlrom.structure import ModalStructure, Pylon2DOF
+from whirlrom.transfer_matrix import TransferMatrix as TM
 
 INS = ("y", "z", "theta", "psi")
 OUTS = ("Fy", "Fz", "My", "Mz")
@@ -28,15 +30,15 @@ OMEGA = np.linspace(0.0, 2 * math.pi * 90.0, 1101)  # the identification band of
 
 
 class Spectra:
-    """Stand-in for whirlrom.transfer_matrix.TransferMatrix: tabulated H with piecewise-linear
-    interpolation of the real and imaginary parts (exact for spectra linear in w)."""
+    """Tabulated H with piecewise-linear interpolation of the real and imaginary parts (exact
+    for spectra linear in w): a second table besides TransferMatrix's cubic spline."""
 
     def __init__(self, omega, H, inputs, outputs):
         self.omega = np.asarray(omega, float)
         self.H = np.asarray(H, complex)
         self.inputs, self.outputs = tuple(inputs), tuple(outputs)
 
-    def at(self, omega):
+    def transfer(self, omega):
         w = np.atleast_1d(np.asarray(omega, float))
         if np.any(w < self.omega[0] - 1e-9) or np.any(w > self.omega[-1] + 1e-9):
             raise ValueError("frequency outside the tabulated band")
@@ -96,8 +98,10 @@ def _quasi_steady_case(seed=11, scale=1.0):
     return p, static_model(Ka, Da), Ka, Da
 
 
-def test_stand_in_satisfies_protocol():
-    assert isinstance(Spectra.of(lag_model(50.0)), TabulatedSpectra)
+def test_models_and_tables_satisfy_the_protocol():
+    assert isinstance(Spectra.of(lag_model(50.0)), FrequencyResponse)
+    assert isinstance(lag_model(50.0), FrequencyResponse)
+    assert isinstance(TM.from_model(lag_model(50.0), OMEGA), FrequencyResponse)
 
 
 @pytest.mark.parametrize("seed, scale", [(11, 1.0), (4, 2.0), (2, 3.0)])
@@ -114,7 +118,7 @@ def test_pk_and_g_exact_for_aerodynamics_linear_in_s(seed, scale):
     assert np.max(np.abs(zeta_exact)) > 0.07  # the case really is far from zero damping
     tm = Spectra.of(hub)
     pk = pk_solve(p, tm, op)
-    assert pk.converged.all()
+    assert pk.diagnostics["converged"].all()
     # tolerance: eigen-solver round-off on a 4x4 matrix plus convergence tol 1e-10
     assert nearest_error(pk.eigenvalues, exact) < 1e-8
     g = g_method(p, tm, op)
@@ -141,16 +145,16 @@ def test_pk_and_g_aperiodic_roots_use_the_zero_frequency_limit():
     assert real_roots.size == 2 and real_roots.real.max() > 0
     tm = Spectra.of(static_model(Ka, Da))
     pk = pk_solve(p, tm, op)
-    assert pk.converged.all()
+    assert pk.diagnostics["converged"].all()
     i = int(np.argmin(np.abs(pk.eigenvalues.imag)))
     assert pk.eigenvalues[i].imag == 0.0
     assert nearest_error(pk.eigenvalues, exact) < 1e-8
     assert pk.labels[i] == "theta (aperiodic)"
     assert np.isinf(pk.g[i])
     g = g_method(p, tm, op)
-    ap = g.eigenvalues[g.crossing == 0]
+    ap = g.eigenvalues[g.diagnostics["crossing"] == 0]
     assert ap.size == 2 and nearest_error(ap, real_roots) < 1e-8
-    osc = g.eigenvalues[g.crossing != 0]
+    osc = g.eigenvalues[g.diagnostics["crossing"] != 0]
     assert nearest_error(osc, exact[exact.imag > 1e-9]) < 1e-8
 
 
@@ -158,34 +162,23 @@ def _flutter_speed(zeta_of, lo=30.0, hi=70.0):
     return brentq(zeta_of, lo, hi, xtol=1e-11, rtol=1e-14)
 
 
-def _transfer_matrix_class():
-    try:
-        from whirlrom.transfer_matrix import TransferMatrix
-    except ImportError:  # written in parallel; the stand-in covers the protocol meanwhile
-        return None
-    return TransferMatrix
-
-
 @pytest.mark.parametrize("table, tol", [
     # linear interpolation of the 0.51 rad/s table: error h^2 |H''| / 8; observed 9e-6
     ("linear", 1e-4),
     # whirlrom TransferMatrix, cubic spline: error ~ h^4 |H''''| / 384 ~ 1e-9; observed 1.4e-10
     ("TransferMatrix", 1e-7),
+    # the HubStateSpace itself (no table): exact at zero damping, only the pk convergence
+    # tolerance (1e-10) and Brent's xtol remain; observed 2.1e-12 (pk), 1e-15 (g)
+    ("model", 1e-11),
 ])
 def test_flutter_point_of_lag_model_agrees_with_state_space(table, tol):
     """(ii) One aerodynamic lag state: pk and g are exact at zero damping, so the backward-whirl
     flutter rotor speed and frequency agree with the coupled state-space eigenproblem up to
-    the interpolation error of the table."""
+    the interpolation error of the table (none for the model itself)."""
     p = reference.pylon()
-    if table == "linear":
-        make = Spectra.of
-    else:
-        TM = _transfer_matrix_class()
-        if TM is None:
-            pytest.skip("whirlrom.transfer_matrix not available")
-
-        def make(hub):
-            return TM.from_model(hub, OMEGA)
+    make = {"linear": Spectra.of, "TransferMatrix": lambda hub: TM.from_model(hub, OMEGA),
+            "model": lambda hub: hub}[table]
+    g_grid = OMEGA if table == "model" else None
 
     def zeta_exact(om):
         cs = CoupledSystem(p, lag_model(om), reference.operating_point(om))
@@ -196,7 +189,7 @@ def test_flutter_point_of_lag_model_agrees_with_state_space(table, tol):
         return r.eigenvalues[r.labels.index("backward whirl")]
 
     def g_root(om):
-        r = g_method(p, make(lag_model(om)), reference.operating_point(om))
+        r = g_method(p, make(lag_model(om)), reference.operating_point(om), omega=g_grid)
         return r.eigenvalues[r.labels.index("backward whirl")]
 
     om_ss = _flutter_speed(lambda om: zeta_exact(om).damping_ratio[0])
@@ -299,8 +292,10 @@ def test_generalised_aero_matrix_and_label_checks():
         g_method(p, bad, reference.operating_point(60.0))
     with pytest.raises(TypeError, match="spectra must provide"):
         pk_solve(p, object(), reference.operating_point(60.0))
-    with pytest.raises(ValueError, match="H must have shape"):
-        pk_solve(p, Spectra(OMEGA, tm.H[:-1], INS, OUTS), reference.operating_point(60.0))
+    with pytest.raises(ValueError, match="transfer returned shape"):
+        pk_solve(p, Spectra(OMEGA, tm.H[:, :, :3], INS, OUTS), reference.operating_point(60.0))
+    with pytest.raises(ValueError, match="omega is required"):
+        g_method(p, hub, reference.operating_point(60.0))
 
 
 def test_modal_structure_in_pk():
@@ -325,9 +320,6 @@ def test_modal_structure_in_pk():
 
 
 def test_operating_point_taken_from_the_spectra():
-    TM = _transfer_matrix_class()
-    if TM is None:
-        pytest.skip("whirlrom.transfer_matrix not available")
     p = reference.pylon()
     op = reference.operating_point(60.0)
     tm = TM.from_model(lag_model(60.0), OMEGA, operating_point=op)
@@ -347,11 +339,7 @@ def test_reference_case_flutter_point_pk_g_vs_state_space():
     (1101 samples, cubic-spline TransferMatrix) against the eigenproblem of the coupled exact
     linearisation (52 states). Tolerance: spline error ~ (h / |lag pole|)^4 / 384 ~ 1e-10 with
     h = 0.51 rad/s and the slowest Wagner poles near 30 rad/s; observed ~3e-12."""
-    pm = pytest.importorskip("whirlrom.model.propeller_model")
-    TM = _transfer_matrix_class()
-    if TM is None:
-        pytest.skip("whirlrom.transfer_matrix not available")
-    model = pm.PropellerModel(reference.propeller("rigid"), aero="wagner")
+    model = PropellerModel(reference.propeller("rigid"), aero="wagner")
     p = reference.pylon()
 
     def lin(om):
@@ -361,10 +349,58 @@ def test_reference_case_flutter_point_pk_g_vs_state_space():
         return result.damping_ratio[result.labels.index("backward whirl")]
 
     def tm(om):
-        return TM.from_model(lin(om).hub, OMEGA, operating_point=reference.operating_point(om))
+        return TM.from_model(lin(om), OMEGA, operating_point=reference.operating_point(om))
 
     om_ss = _flutter_speed(lambda om: bw(CoupledSystem(p, lin(om)).structural_modes()), 40, 110)
     om_pk = _flutter_speed(lambda om: bw(pk_solve(p, tm(om))), 40, 110)
     om_g = _flutter_speed(lambda om: bw(g_method(p, tm(om))), 40, 110)
     assert om_pk == pytest.approx(om_ss, rel=1e-8)
     assert om_g == pytest.approx(om_ss, rel=1e-8)
+
+
+def test_solvers_accept_any_frequency_response_model():
+    """pk, g and cFRF take a HubStateSpace-like model directly (no table): Houbolt-Reed
+    derivatives (K + s D, for which pk and g are exact at any damping) against the coupled
+    eigenproblem of the same derivatives; a fitted ROM and a linearised propeller run too."""
+    from whirlrom.identification import houbolt_reed
+    from whirlrom.rational import fit_rom
+    from whirlrom.solvers import cfrf_modes
+
+    p = reference.pylon()
+    om = 120.0
+    op = reference.operating_point(om)
+    hr = houbolt_reed(reference.propeller("rigid"), op, theodorsen=False)
+    exact = CoupledSystem(p, hr, op).structural_modes()
+    pk = pk_solve(p, hr)  # operating point from the derivatives
+    assert pk.method == "pk" and pk.labels == exact.labels
+    # tolerance: round-off of 4x4 eigenproblems (pk converges to 1e-10 but is exact here);
+    # observed 0
+    assert nearest_error(pk.eigenvalues, exact.eigenvalues) < 1e-12
+    g = g_method(p, hr, omega=OMEGA[OMEGA < 200.0])
+    # the expansion is exact for Q linear in s; observed 4.5e-15 (Brent on the table)
+    assert nearest_error(g.eigenvalues, exact.eigenvalues) < 2e-14
+    cf = cfrf_modes(p, hr, omega=OMEGA[1:])
+    whirl = cf.take([cf.labels.index(lab) for lab in exact.labels])
+    # vector fit of the exact coupled FRF of a 2-DOF system: observed 2.3e-15
+    assert nearest_error(whirl.eigenvalues, exact.eigenvalues) < 1e-13
+
+    # a ROM (pk_solve(pylon, rom) was a TypeError in 0.1): the model path against the same ROM
+    # tabulated on the grid and interpolated (cubic spline, error ~ h^4 |d^4 H / d w^4| / 384);
+    # observed 2.3e-11
+    rom = fit_rom(TM.from_model(lag_model(om), OMEGA, operating_point=op))
+    a = pk_solve(p, rom)
+    b = pk_solve(p, rom.spectra(OMEGA))
+    assert a.labels == b.labels
+    assert nearest_error(a.eigenvalues, b.eigenvalues) < 1e-10
+    with pytest.raises(ValueError, match="omega is required"):
+        g_method(p, rom)
+
+    # the linearised propeller itself (a HubStateSpace with metadata): rigid massless blades
+    # in quasi-steady flow have no states, H = K + s D, so pk is exact against the coupled
+    # eigenproblem (observed 0) and its table (observed 5e-16)
+    lin = PropellerModel(reference.propeller("rigid"), "quasi-steady").linearize(op)
+    a = pk_solve(p, lin)
+    assert lin.n_states == 0
+    assert nearest_error(a.eigenvalues, CoupledSystem(p, lin).structural_modes().eigenvalues) < 1e-12
+    b = pk_solve(p, TM.from_model(lin, OMEGA, operating_point=op))
+    assert nearest_error(a.eigenvalues, b.eigenvalues) < 1e-13

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from whirlrom.hub_model import HubStateSpace
-from whirlrom.rational import RationalModel, RealStateSpace, realize, to_hub_state_space, vector_fit
+from whirlrom.rational import RationalModel, realize, to_hub_state_space, vector_fit
 
 
 def rank_deficient_model(seed=0):
@@ -38,12 +38,14 @@ def pole_residue_sum(s, poles, residues, poly):
 def test_realize_is_minimal_and_exact():
     poles, residues, poly, ranks = rank_deficient_model()
     ss = realize(poles, residues, poly)
-    assert isinstance(ss, RealStateSpace)
+    assert isinstance(ss, HubStateSpace)
     assert ss.n_states == ranks  # sum of residue ranks, x2 for complex pairs
     assert np.isrealobj(ss.A) and np.isrealobj(ss.B) and np.isrealobj(ss.C)
+    assert np.all(ss.B[1:] == 0)  # driven by the input alone
+    assert ss.inputs == ("u0", "u1", "u2") and ss.outputs == ("y0", "y1", "y2")
     s = np.concatenate([1j * np.linspace(0.0, 10.0, 101), 0.5 + 1j * np.linspace(-3, 3, 13)])
     ref = pole_residue_sum(s, poles, residues, poly)
-    # batched LU of (sI - A) vs the partial-fraction sum: round-off only
+    # modal resolvent of the real block form vs the partial-fraction sum: round-off only
     assert np.max(np.abs(ss.transfer_s(s) - ref)) < 1e-12 * np.max(np.abs(ref))
     # eigenvalues of A are the poles, each repeated by the rank of its residue
     expected = np.repeat(poles, [1, 2, 1, 1, 3, 3])

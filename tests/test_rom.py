@@ -177,11 +177,11 @@ def test_rom_of_pulse_spectra_matches_exact_spectra(blade):
 
 def test_flap_rom_poles_include_the_exact_cyclic_flap_poles():
     lin = _linear("flap")
-    lam = lin.poles
+    lam = lin.poles()
     light = lam[(np.abs(lam.real) / np.abs(lam) < 0.2) & (lam.imag > 0)]
     # Which of them the in-plane spectra contain: modal residues of the exact model
     # (eigenvectors of A, B = B0 + lambda B1 + lambda^2 B2), independent of the fit.
-    hub = lin.hub
+    hub = lin  # the linearised propeller is a HubStateSpace
     w, V = np.linalg.eig(hub.A)
     W = np.linalg.inv(V)
     cols = [HUB_DOFS.index(d) for d in IN_PLANE]
@@ -294,6 +294,23 @@ def test_to_control_frequency_response_and_closed_loop():
     lam_ctrl = np.linalg.eigvals(loop.A)
     lam_cs = CoupledSystem(pyl, rom, op).eigenvalues
     assert _pole_errors(lam_ctrl, lam_cs).max() <= 1e-8
+
+
+def test_to_control_of_a_model_with_input_derivative_terms():
+    """The exact flap linearisation has B1, B2 != 0 (hub velocity and acceleration drive the
+    blade states): its python-control form folds them into the proper part; python-control's
+    own frequency response plus D1 s + D2 s^2 reproduces the modal evaluation of transfer()."""
+    import control
+
+    lin = _linear("flap")
+    assert np.any(lin.B[1]) and np.any(lin.B[2])
+    ctl = lin.to_control()
+    assert isinstance(ctl.sys, control.StateSpace)
+    assert ctl.inputs == lin.inputs and ctl.outputs == lin.outputs
+    w = np.linspace(0.0, 560.0, 57)
+    H, ref_H = ctl.transfer(w), lin.transfer(w)
+    # two evaluation algorithms on a 54-state model: observed 9e-15 of the peak
+    assert np.abs(H - ref_H).max() <= 1e-13 * np.abs(ref_H).max()
 
 
 # ------------------------------------------------------------------------------------------
@@ -507,7 +524,8 @@ def test_fit_report_and_accessors():
     assert f"{rom.n_states} states" in text and "vector fitting" in text
     assert "Fy" in text and "theta" in text and "zeta" in text
     ss = rom.to_statespace()
-    assert ss.A.shape == (rom.n_states, rom.n_states) and ss.D2.shape == (6, 4)
+    assert ss.A.shape == (rom.n_states, rom.n_states) and ss.D[2].shape == (6, 4)
+    assert ss is rom.state_space and np.all(ss.B[1:] == 0) and np.array_equal(ss.B[0], rom.B)
     assert ss.inputs == IN_PLANE
     # pole table: one row per pair / real pole, states add up
     table = rom.pole_table()

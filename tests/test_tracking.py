@@ -61,7 +61,7 @@ def test_track_modes_through_scrambled_crossings():
     assert tr.eigenvalues.shape == (41, 3)
     assert np.array_equal(tr.eigenvalues, lam)  # exactly the same physical mode per column
     for k in range(41):
-        assert mac(tr.eigenvectors[k], shapes).diagonal() == pytest.approx(1.0, rel=1e-12)
+        assert mac(tr.shapes[k], shapes).diagonal() == pytest.approx(1.0, rel=1e-12)
     # the example really needs tracking: sorting by frequency would swap modes
     srt = np.sort(lam.imag, axis=1)
     assert not np.allclose(srt, lam.imag)

@@ -15,7 +15,7 @@ from . import _threads  # noqa: F401, I001
 
 from . import reference
 from .coupling import CoupledSystem
-from .hub_model import HubStateSpace
+from .hub_model import ControlStateSpace, HubStateSpace
 from .identification import (
     Harmonic,
     HouboltReedDerivatives,
@@ -27,18 +27,28 @@ from .identification import (
 from .io import WhirlromFileError
 from .labels import HUB_DOFS, HUB_LOADS
 from .model import LinearPropeller, PropellerModel, SimulationResult, TrimResult
+from .modes import Modes
 from .propeller import FlapBlade, OperatingPoint, Propeller, RigidBlade
 from .rational import PropellerROM, fit_rom
 from .solvers import era, g_method, mac, matrix_pencil, pk_solve, pk_sweep, track_modes
 from .structure import ModalStructure, Pylon2DOF
 from .studies.case import WhirlCase
-from .studies.sweep import FlutterPoint, FlutterSweep, SweepContext, flutter_sweep
+from .studies.sweep import (
+    FlutterPoint,
+    FlutterSweep,
+    SweepContext,
+    flutter_sweep,
+    register_method,
+    registered_methods,
+)
 from .transfer_matrix import SpectrumError, TransferMatrix
 
 __all__ = [
     "__version__",
     "reference",
     "HubStateSpace",
+    "ControlStateSpace",
+    "Modes",
     "HUB_DOFS",
     "HUB_LOADS",
     "Propeller",
@@ -77,6 +87,8 @@ __all__ = [
     "FlutterSweep",
     "FlutterPoint",
     "SweepContext",
+    "register_method",
+    "registered_methods",
 ]
 
 _LAZY = {

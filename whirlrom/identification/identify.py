@@ -140,7 +140,7 @@ def _poles(model, op) -> np.ndarray | None:
         # identify() reports instability itself, with identification-specific advice
         warnings.simplefilter("ignore", StabilityWarning)
         lin = model.linearize(op)
-    return np.asarray(lin.poles)
+    return np.asarray(lin.poles())
 
 
 def identify(

@@ -1134,7 +1134,7 @@ def fit_rom(
         "wall_time_s": time.perf_counter() - t_start,
         "whirlrom_version": wio._package_version(),
     }
-    rom = PropellerROM(A=ss.A, B=ss.B, C=ss.C, D=ss.D, inputs=tm.inputs, outputs=tm.outputs,
+    rom = PropellerROM(A=ss.A, B=ss.B[0], C=ss.C, D=ss.D, inputs=tm.inputs, outputs=tm.outputs,
                        poles=poles, residues=residues, pole_states=ranks,
                        operating_point=tm.operating_point, provenance=prov, error=accuracy)
 

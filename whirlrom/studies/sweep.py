@@ -18,6 +18,11 @@ Methods (``method=``):
     rigid-body inertia; Theodorsen-corrected when the case uses Wagner aerodynamics
     (``options={"theodorsen": False}`` or ``True`` overrides).
 
+The methods live in a registry (:func:`register_method`): each has a solve function
+``solve(ctx, rotor_speed, options) -> Modes`` and its properties (whether it works on the
+identified spectra, its default flutter tolerance). A user registers a method of their own
+the same way and sweeps with it by name.
+
 Modes are followed from speed to speed by a one-to-one assignment on eigenvalue distance and
 MAC of the structural mode shapes; flutter points are found by Brent's method on the damping
 ratio of a tracked mode between the grid points that bracket a sign change (each evaluation
@@ -31,6 +36,7 @@ import math
 import time
 import warnings
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,6 +44,7 @@ from scipy.optimize import brentq
 
 from .. import _eigen
 from .. import _validation as v
+from ..modes import Modes
 from ..warnings import WhirlromWarning
 from .case import WhirlCase
 
@@ -46,42 +53,29 @@ __all__ = [
     "FlutterPoint",
     "FlutterSweep",
     "SweepContext",
-    "ModeCandidates",
+    "SweepMethod",
     "flutter_sweep",
+    "get_method",
+    "register_method",
+    "registered_methods",
     "solve_point",
 ]
 
 log = logging.getLogger(__name__)
 
 METHODS = ("rom", "pk", "g", "cfrf", "exact", "floquet", "houbolt_reed")
-SPECTRA_METHODS = ("rom", "pk", "g", "cfrf")  # work on identified spectra (cached per speed)
+"""The built-in sweep methods (all registered methods: :func:`registered_methods`)."""
 # default relative tolerance of flutter rotor speeds: each step of an identification-based
 # method identifies the spectra anew, and their accuracy (~1e-5) bounds what a tighter
 # tolerance could mean
-_FLUTTER_RTOL = {"rom": 1e-6, "pk": 1e-6, "g": 1e-6, "cfrf": 1e-6}
+_SPECTRA_RTOL = 1e-6
+_MODEL_RTOL = 1e-8
 # |damping ratio| below this is round-off of an undamped mode, not a side of a crossing
 _ZETA_TOL = 1e-10
 
 
 class SweepPointError(RuntimeError):
     """A sweep point could not be solved."""
-
-
-@dataclass(frozen=True, eq=False)
-class ModeCandidates(_eigen.EigenvalueMeasures):
-    """Oscillatory modes (``Im lambda > 0`` representatives) of one method at one speed.
-
-    Attributes
-    ----------
-    eigenvalues : ndarray, complex, shape (k,)
-    shapes : ndarray, complex, shape (n_dofs, k)
-        Structural part of the mode shapes (for MAC tracking).
-    labels : tuple of str
-    """
-
-    eigenvalues: np.ndarray
-    shapes: np.ndarray
-    labels: tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -115,14 +109,31 @@ class FlutterPoint:
         return self.rotor_speed * 30.0 / math.pi
 
 
+KIND = "FlutterSweep"
+"""``whirlrom_kind`` of sweep files."""
+
+SCHEMA_VERSION = 1
+"""Newest sweep file layout written and read here.
+
+Version 1: datasets ``rotor_speeds`` (n,) [rad/s], ``airspeeds`` (n,) [m/s], ``eigenvalues``
+(n, n_modes) complex [1/s], ``labels`` (n_modes,) strings; root attributes (JSON text)
+``method``, ``case_name``, ``flutter_points`` (list of FlutterPoint fields), ``failures``
+(list of [rotor speed rad/s, message]) and ``timings`` (stage -> s).
+"""
+
+
 @dataclass(frozen=True, eq=False)
 class FlutterSweep(_eigen.EigenvalueMeasures):
     """Tracked modes over a rotor-speed sweep and the flutter points of one method.
 
+    Immutable: read-only arrays, tuples and a read-only ``timings`` mapping.
+
     Attributes
     ----------
     method : str
+        Sweep method (a name of :func:`registered_methods`).
     case_name : str
+        Name of the case swept.
     rotor_speeds : ndarray, shape (n_speeds,)
         rad/s.
     airspeeds : ndarray, shape (n_speeds,)
@@ -131,11 +142,11 @@ class FlutterSweep(_eigen.EigenvalueMeasures):
         Tracked eigenvalues (NaN where a point failed or a mode was lost), 1/s.
     labels : tuple of str
         Name of each tracked mode (majority along the track).
-    flutter_points : list of FlutterPoint
+    flutter_points : tuple of FlutterPoint
         Damping zero crossings, located by root finding (``onset`` marks destabilisation).
-    failures : list of tuple (float, str)
+    failures : tuple of tuple (float, str)
         Rotor speeds (rad/s) that could not be solved, with the reason.
-    timings : dict
+    timings : mapping
         Seconds spent per stage.
     """
 
@@ -145,9 +156,21 @@ class FlutterSweep(_eigen.EigenvalueMeasures):
     airspeeds: np.ndarray
     eigenvalues: np.ndarray
     labels: tuple[str, ...]
-    flutter_points: list
-    failures: list
+    flutter_points: tuple = ()
+    failures: tuple = ()
     timings: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        from ..io import FrozenDict
+
+        set_ = object.__setattr__
+        set_(self, "rotor_speeds", v.frozen_array(self.rotor_speeds))
+        set_(self, "airspeeds", v.frozen_array(self.airspeeds))
+        set_(self, "eigenvalues", v.frozen_array(self.eigenvalues, complex))
+        set_(self, "labels", tuple(self.labels))
+        set_(self, "flutter_points", tuple(self.flutter_points))
+        set_(self, "failures", tuple((float(om), str(msg)) for om, msg in self.failures))
+        set_(self, "timings", FrozenDict({str(k): float(t) for k, t in dict(self.timings).items()}))
 
     @property
     def onset(self) -> FlutterPoint | None:
@@ -176,7 +199,7 @@ class FlutterSweep(_eigen.EigenvalueMeasures):
         }
 
     def save(self, path) -> None:
-        """Write to an HDF5 file atomically (kind ``FlutterSweep``, schema 1).
+        """Write to an HDF5 file atomically (kind ``FlutterSweep``, layout :data:`SCHEMA_VERSION`).
 
         Parameters
         ----------
@@ -185,7 +208,7 @@ class FlutterSweep(_eigen.EigenvalueMeasures):
         """
         from .. import io as wio
 
-        with wio.write_file(path, "FlutterSweep", 1) as f:
+        with wio.write_file(path, KIND, SCHEMA_VERSION) as f:
             wio.write_array(f, "rotor_speeds", self.rotor_speeds, units="rad/s")
             wio.write_array(f, "airspeeds", self.airspeeds, units="m/s")
             wio.write_array(f, "eigenvalues", self.eigenvalues, units="1/s")
@@ -203,11 +226,11 @@ class FlutterSweep(_eigen.EigenvalueMeasures):
         Parameters
         ----------
         path : str or os.PathLike
-            HDF5 file of kind ``FlutterSweep``, schema 1.
+            HDF5 file of kind ``FlutterSweep``, layout :data:`SCHEMA_VERSION`.
         """
         from .. import io as wio
 
-        with wio.open_file(path, "FlutterSweep", 1) as f:
+        with wio.open_file(path, KIND, SCHEMA_VERSION) as f:
             speeds = wio.read_array(f, "rotor_speeds", ndim=1, units="rad/s", complex_=False)
             air = wio.read_array(f, "airspeeds", ndim=1, units="m/s", complex_=False)
             lam = wio.read_array(f, "eigenvalues", ndim=2, units="1/s", complex_=True)
@@ -232,7 +255,13 @@ class FlutterSweep(_eigen.EigenvalueMeasures):
             )
 
     def mode(self, label: str) -> int:
-        """Column of the first tracked mode called ``label``."""
+        """Column of the first tracked mode called ``label``.
+
+        Parameters
+        ----------
+        label : str
+            Mode name, e.g. ``'backward whirl'``.
+        """
         if label not in self.labels:
             raise ValueError(f"no tracked mode {label!r}; modes are {self.labels}")
         return self.labels.index(label)
@@ -316,25 +345,221 @@ class SweepContext:
 
 
 # ---------------------------------------------------------------------------------------------
-def _from_modeset(ms) -> ModeCandidates:
-    keep = ms.eigenvalues.imag > 0
-    idx = np.flatnonzero(keep)
-    return ModeCandidates(
-        eigenvalues=ms.eigenvalues[idx], shapes=ms.shapes[:, idx], labels=tuple(ms.labels[i] for i in idx)
-    )
+# the method registry
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SweepMethod:
+    """A registered sweep method.
+
+    Attributes
+    ----------
+    name : str
+        Name used in ``flutter_sweep(case, name)``.
+    solve : callable
+        ``solve(ctx, rotor_speed, options) -> Modes``: the coupled modes at one rotor speed
+        (rad/s) of ``ctx.case``, with the method's keyword ``options`` (a dict, possibly empty).
+    uses_spectra : bool
+        Whether the method works on the identified spectra of the context (``ctx.spectra``):
+        its flutter-point root finding then first narrows the bracket with rotor speeds whose
+        spectra are identified already.
+    flutter_rtol : float
+        Default relative tolerance of its flutter rotor speeds.
+    description : str
+        One line for listings.
+    """
+
+    name: str
+    solve: Callable
+    uses_spectra: bool = False
+    flutter_rtol: float = _MODEL_RTOL
+    description: str = ""
 
 
-def _from_arrays(eigenvalues, shapes, labels) -> ModeCandidates:
-    lam = np.asarray(eigenvalues, complex)
-    idx = np.flatnonzero(lam.imag > 0)
-    return ModeCandidates(
-        eigenvalues=lam[idx], shapes=np.asarray(shapes, complex)[:, idx], labels=tuple(labels[i] for i in idx)
-    )
+_REGISTRY: dict[str, SweepMethod] = {}
+
+
+def register_method(name: str, solve: Callable, *, uses_spectra: bool = False,
+                    flutter_rtol: float | None = None, description: str = "",
+                    replace: bool = False) -> SweepMethod:
+    """Register a sweep method under ``name`` (usable by :func:`flutter_sweep` and
+    :func:`solve_point`).
+
+    Parameters
+    ----------
+    name : str
+        Method name (non-empty).
+    solve : callable
+        ``solve(ctx, rotor_speed, options) -> whirlrom.modes.Modes``: the coupled modes of
+        ``ctx.case`` at ``rotor_speed`` (rad/s; the airspeed follows the case's advance ratio,
+        ``ctx.case.operating_point(rotor_speed)``), with the method's keyword ``options``
+        (dict). It may return every root; the sweep keeps those with ``Im lambda > 0``. Use
+        ``ctx.model``, ``ctx.spectra(rotor_speed)``, ``ctx.rom(rotor_speed)`` for shared,
+        cached models.
+    uses_spectra : bool
+        The method works on ``ctx.spectra`` (identified spectra): its flutter points use the
+        default tolerance 1e-6 and bracket with already identified speeds.
+    flutter_rtol : float, optional
+        Default relative tolerance of its flutter rotor speeds (default 1e-6 with
+        ``uses_spectra``, else 1e-8).
+    description : str
+        One line for listings.
+    replace : bool
+        Allow replacing a registered method of the same name.
+
+    Returns
+    -------
+    SweepMethod
+
+    Raises
+    ------
+    ValueError
+        ``name`` is registered already (and not ``replace``) or empty.
+    TypeError
+        ``solve`` is not callable.
+
+    Examples
+    --------
+    A method that reuses the exact path but keeps only the structural modes::
+
+        def structural_exact(ctx, rotor_speed, options):
+            return get_method("exact").solve(ctx, rotor_speed, options).structural()
+
+        register_method("exact-structural", structural_exact)
+        sweep = flutter_sweep(case, "exact-structural")
+    """
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"name must be a non-empty string, got {name!r}")
+    if not callable(solve):
+        raise TypeError(f"solve must be callable (ctx, rotor_speed, options) -> Modes, got {solve!r}")
+    if name in _REGISTRY and not replace:
+        raise ValueError(f"a sweep method {name!r} is registered already; pass replace=True to replace it")
+    rtol = (_SPECTRA_RTOL if uses_spectra else _MODEL_RTOL) if flutter_rtol is None else flutter_rtol
+    rtol = v.real_scalar("flutter_rtol", rtol, low=0.0, low_open=True)
+    entry = SweepMethod(name=name, solve=solve, uses_spectra=bool(uses_spectra), flutter_rtol=rtol,
+                        description=str(description))
+    _REGISTRY[name] = entry
+    return entry
+
+
+def unregister_method(name: str) -> None:
+    """Remove a user method from the registry (built-in methods cannot be removed).
+
+    Parameters
+    ----------
+    name : str
+        A registered method name.
+    """
+    get_method(name)
+    if name in METHODS:
+        raise ValueError(f"{name!r} is a built-in method and cannot be removed")
+    del _REGISTRY[name]
+
+
+def registered_methods() -> tuple[str, ...]:
+    """Names of the registered sweep methods (built-in ones first)."""
+    return tuple(_REGISTRY)
+
+
+def get_method(name: str) -> SweepMethod:
+    """The registered method ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Method name.
+
+    Raises
+    ------
+    ValueError
+        Unknown name (the message lists the registered methods).
+    """
+    if not isinstance(name, str) or name not in _REGISTRY:
+        raise ValueError(f"method must be one of the registered sweep methods {registered_methods()}, "
+                         f"got {name!r} (add one with whirlrom.studies.sweep.register_method)")
+    return _REGISTRY[name]
+
+
+def _solve_exact(ctx, rotor_speed, options) -> Modes:
+    from ..coupling import CoupledSystem
+
+    op = ctx.case.operating_point(rotor_speed)
+    # the linearised propeller names its flap modes itself (mode-namer hook)
+    return CoupledSystem(ctx.case.structure, ctx.model.linearize(op), op).modes()
+
+
+def _solve_floquet(ctx, rotor_speed, options) -> Modes:
+    from ..solvers.floquet import floquet_analysis
+
+    return floquet_analysis(ctx.coupled_model, ctx.case.operating_point(rotor_speed), **options)
+
+
+def _solve_houbolt_reed(ctx, rotor_speed, options) -> Modes:
+    from ..coupling import CoupledSystem
+    from ..identification.houbolt_reed import houbolt_reed
+
+    case = ctx.case
+    op = case.operating_point(rotor_speed)
+    # the classical counterpart of the case's aerodynamics: Theodorsen-corrected for Wagner,
+    # plain quasi-steady for a quasi-steady case (unless asked otherwise)
+    hr = houbolt_reed(case.propeller, op, theodorsen=options.get("theodorsen", case.aero == "wagner"))
+    return CoupledSystem(case.rigid_structure, hr, op).modes()
+
+
+def _solve_rom(ctx, rotor_speed, options) -> Modes:
+    from ..coupling import CoupledSystem
+
+    case = ctx.case
+    ms = CoupledSystem(case.structure, ctx.rom(rotor_speed), case.operating_point(rotor_speed)).modes()
+    return _name_flap_modes_by_whirl(ms, case)
+
+
+def _solve_pk(ctx, rotor_speed, options) -> Modes:
+    from ..solvers.pk import pk_solve
+
+    case = ctx.case
+    return pk_solve(case.structure, ctx.spectra(rotor_speed), case.operating_point(rotor_speed), **options)
+
+
+def _solve_g(ctx, rotor_speed, options) -> Modes:
+    from ..solvers.g_method import g_method
+
+    case = ctx.case
+    opts = dict(options)
+    tm = ctx.spectra(rotor_speed)
+    if "omega" not in opts:
+        # structural roots only: sweep up to 2.5x the highest in-vacuo frequency (the
+        # first-order expansion locks on to the propeller poles inside H above that;
+        # those modes are the cFRF method's)
+        from ..solvers.pk import in_vacuo_modes
+
+        w_max = min(2.5 * float(np.max(np.abs(in_vacuo_modes(case.structure, rotor_speed)[0]))), tm.omega[-1])
+        opts["omega"] = tm.omega[tm.omega <= w_max]
+    return g_method(case.structure, tm, case.operating_point(rotor_speed), **opts)
+
+
+def _solve_cfrf(ctx, rotor_speed, options) -> Modes:
+    from ..solvers.cfrf import cfrf_modes
+
+    case = ctx.case
+    ms = cfrf_modes(case.structure, ctx.spectra(rotor_speed), case.operating_point(rotor_speed), **options)
+    return _name_flap_modes_by_whirl(ms.oscillatory(), case)
+
+
+register_method("rom", _solve_rom, uses_spectra=True,
+                description="identified spectra -> rational ROM -> ROM-augmented eigenproblem")
+register_method("pk", _solve_pk, uses_spectra=True, description="pk-method on the identified spectra")
+register_method("g", _solve_g, uses_spectra=True, description="g-method on the identified spectra")
+register_method("cfrf", _solve_cfrf, uses_spectra=True,
+                description="vector fit of the coupled FRF on the identified spectra")
+register_method("exact", _solve_exact, description="exact coupled linearisation (eigenproblem)")
+register_method("floquet", _solve_floquet, description="Floquet analysis of the periodic coupled model")
+register_method("houbolt_reed", _solve_houbolt_reed,
+                description="Houbolt-Reed derivatives with the blades' inertia on the structure")
 
 
 def solve_point(
     ctx: SweepContext, method: str, rotor_speed: float, options: dict | None = None
-) -> ModeCandidates:
+) -> Modes:
     """Oscillatory coupled modes of ``method`` at ``rotor_speed`` (rad/s).
 
     Parameters
@@ -343,7 +568,7 @@ def solve_point(
         Models and per-speed caches of the case (identified spectra, ROMs); the time spent is
         added to ``ctx.timings[method]``.
     method : str
-        One of ``METHODS`` (validated by the caller).
+        A registered method (:func:`registered_methods`).
     rotor_speed : float
         Rotor speed Omega, rad/s (> 0); the airspeed follows the case's advance ratio.
     options : dict, optional
@@ -353,96 +578,37 @@ def solve_point(
 
     Returns
     -------
-    ModeCandidates
+    Modes
         The ``Im lambda > 0`` modes with their structural shapes and labels.
     """
-    from ..coupling import CoupledSystem
-
+    entry = get_method(method)
     options = dict(options or {})
-    case = ctx.case
-    op = case.operating_point(rotor_speed)
     t0 = time.perf_counter()
     try:
-        if method == "exact":
-            from ..coupling.coupled_system import participation
-            from ..coupling.names import name_flap_modes
-
-            lin = ctx.model.linearize(op)
-            cs = CoupledSystem(case.structure, lin, op)
-            ms = cs.modes()
-            V = cs.eigenvectors
-            labels = name_flap_modes(
-                ms.labels,
-                ms.eigenvalues,
-                participation(V)[:, ms.indices],
-                V[:, ms.indices],
-                lin.state_names,
-                offset=2 * cs.n_dofs,
-            )
-            out = _from_arrays(ms.eigenvalues, ms.shapes, labels)
-        elif method == "floquet":
-            from ..solvers.floquet import floquet_analysis
-
-            fl = floquet_analysis(ctx.coupled_model, op, **options)
-            n = ctx.coupled_model.n_dofs
-            out = _from_arrays(fl.exponents, fl.mode_shapes[:n], fl.labels)
-        elif method == "houbolt_reed":
-            from ..identification.houbolt_reed import houbolt_reed
-
-            # the classical counterpart of the case's aerodynamics: Theodorsen-corrected for
-            # Wagner, plain quasi-steady for a quasi-steady case (unless asked otherwise)
-            hr = houbolt_reed(case.propeller, op, theodorsen=options.get("theodorsen", case.aero == "wagner"))
-            out = _from_modeset(CoupledSystem(case.rigid_structure, hr, op).modes())
-        elif method == "rom":
-            out = _from_modeset(CoupledSystem(case.structure, ctx.rom(rotor_speed), op).modes())
-        elif method == "pk":
-            from ..solvers.pk import pk_solve
-
-            res = pk_solve(case.structure, ctx.spectra(rotor_speed), op, **options)
-            out = _from_arrays(res.eigenvalues, res.eigenvectors, res.labels)
-        elif method == "g":
-            from ..solvers.g_method import g_method
-
-            opts = dict(options)
-            if "omega" not in opts:
-                # structural roots only: sweep up to 2.5x the highest in-vacuo frequency (the
-                # first-order expansion locks on to the propeller poles inside H above that;
-                # those modes are the cFRF method's)
-                from ..solvers.pk import in_vacuo_modes
-
-                tm = ctx.spectra(rotor_speed)
-                w_max = min(
-                    2.5 * float(np.max(np.abs(in_vacuo_modes(case.structure, rotor_speed)[0]))), tm.omega[-1]
-                )
-                opts["omega"] = tm.omega[tm.omega <= w_max]
-            res = g_method(case.structure, ctx.spectra(rotor_speed), op, **opts)
-            out = _from_arrays(res.eigenvalues, res.eigenvectors, res.labels)
-        elif method == "cfrf":
-            from ..solvers.cfrf import cfrf_modes
-
-            res = cfrf_modes(case.structure, ctx.spectra(rotor_speed), op, **options)
-            out = _from_arrays(res.eigenvalues, res.shapes, res.labels)
-        else:  # pragma: no cover - validated by the caller
-            raise ValueError(f"unknown method {method!r}")
+        out = entry.solve(ctx, rotor_speed, options)
     finally:
         ctx.timings[method] += time.perf_counter() - t0
-    if method in ("rom", "cfrf") and case.propeller.blade_model == "flap":
-        out = _name_flap_modes_by_whirl(out, case.structure, case.propeller.tip_radius)
-    return out
+    if not isinstance(out, Modes):
+        raise TypeError(f"sweep method {method!r} returned {type(out).__name__}, expected "
+                        "whirlrom.modes.Modes")
+    return out.oscillatory()
 
 
-def _name_flap_modes_by_whirl(c: ModeCandidates, structure, radius: float, damping_max: float = 0.25):
+def _name_flap_modes_by_whirl(c: Modes, case, damping_max: float = 0.25) -> Modes:
     """Name the lightly damped propeller modes of methods without blade states (rom, cfrf).
 
     For flap blades these are the flap modes. The collective mode moves the hub only along
     and about the spin axis (x, phi); a cyclic flap mode tilts and displaces it in its plane,
     in the whirl sense of its tip-path plane (regressive: backward, progressive: forward;
-    see :mod:`whirlrom.coupling.names`). Rotations count with the tip radius ``radius`` (m)
-    when axial and in-plane hub motion are compared.
+    see :mod:`whirlrom.coupling.names`). Rotations count with the tip radius (m) when axial
+    and in-plane hub motion are compared. Other blade models: unchanged.
     """
     from ..coupling.coupled_system import whirl_ratio
 
-    Phi = np.asarray(structure.Phi, float)
+    if case.propeller.blade_model != "flap":
+        return c
+    radius = case.propeller.tip_radius
+    Phi = np.asarray(case.structure.Phi, float)
     X = Phi @ c.shapes  # hub motion of each mode (6, k)
     scale = np.array([1.0, 1.0, 1.0, radius, radius, radius])[:, None]
     Xs = np.abs(X) * scale
@@ -458,10 +624,10 @@ def _name_flap_modes_by_whirl(c: ModeCandidates, structure, radius: float, dampi
                 labels[i] = "regressive flap"
             elif ratio[i] >= 0.05:
                 labels[i] = "progressive flap"
-    return ModeCandidates(eigenvalues=c.eigenvalues, shapes=c.shapes, labels=tuple(labels))
+    return c.replace_labels(labels)
 
 
-def _initial_selection(c: ModeCandidates, band_omega: float, damping_max: float) -> np.ndarray:
+def _initial_selection(c: Modes, band_omega: float, damping_max: float) -> np.ndarray:
     """Modes followed along the sweep: every structural mode, plus propeller modes that are
     lightly damped (below ``damping_max``) inside the band."""
     keep = []
@@ -472,7 +638,7 @@ def _initial_selection(c: ModeCandidates, band_omega: float, damping_max: float)
     return np.asarray(keep, int)
 
 
-def _pad(c: ModeCandidates, k: int):
+def _pad(c: Modes, k: int):
     """Candidates padded to at least ``k`` with far-away dummies (tracks lost at this step)."""
     lam, shp = c.eigenvalues, c.shapes
     short = k - lam.size
@@ -485,7 +651,7 @@ def _pad(c: ModeCandidates, k: int):
 _PROPELLER_LABELS = ("propeller", "regressive flap", "progressive flap", "collective flap")
 
 
-def _match_cost(ref, ref_shapes, ref_labels, c: ModeCandidates) -> np.ndarray:
+def _match_cost(ref, ref_shapes, ref_labels, c: Modes) -> np.ndarray:
     """Cost of continuing tracked modes (``ref``: predicted eigenvalues) with candidates:
     relative eigenvalue distance, plus ``1 - MAC`` of the structural shapes where both modes
     are structural (a propeller mode's structural part carries no identity), plus a penalty
@@ -506,7 +672,7 @@ def _match_cost(ref, ref_shapes, ref_labels, c: ModeCandidates) -> np.ndarray:
     return cost
 
 
-def _assign(ref, ref_shapes, ref_labels, c: ModeCandidates) -> np.ndarray:
+def _assign(ref, ref_shapes, ref_labels, c: Modes) -> np.ndarray:
     """One-to-one continuation of the tracked modes (indices into the padded candidates)."""
     from scipy.optimize import linear_sum_assignment
 
@@ -528,6 +694,7 @@ def flutter_sweep(
     damping_max: float = 0.25,
     flutter_rtol: float | None = None,
     find_flutter: bool = True,
+    reuse_identified: bool = True,
 ) -> FlutterSweep:
     """Sweep the rotor speed at constant advance ratio and locate flutter points.
 
@@ -535,8 +702,10 @@ def flutter_sweep(
     ----------
     case : WhirlCase
         E.g. ``whirlrom.reference.case("rigid")``.
-    method : {'rom', 'pk', 'g', 'cfrf', 'exact', 'floquet', 'houbolt_reed'}
-        Solution method (see the module notes).
+    method : str
+        A registered method (:func:`registered_methods`): the built-in ``'rom'``, ``'pk'``,
+        ``'g'``, ``'cfrf'``, ``'exact'``, ``'floquet'``, ``'houbolt_reed'`` (module notes) or
+        one added with :func:`register_method`.
     rotor_speeds : array_like, optional
         Rotor speeds, rad/s, increasing; default ``case.rotor_speeds``.
     context : SweepContext, optional
@@ -550,18 +719,23 @@ def flutter_sweep(
         Propeller-dominated modes with a damping ratio below this (and inside the band) are
         tracked too (e.g. flap modes); heavily damped aerodynamic-lag modes are not.
     flutter_rtol : float, optional
-        Relative tolerance of the flutter rotor speed (default 1e-8 for ``exact``,
-        ``floquet`` and ``houbolt_reed``; 1e-6 for the methods on identified spectra, whose
-        every root-finding step identifies the spectra at a new speed).
+        Relative tolerance of the flutter rotor speed (default: the method's, 1e-8 for
+        ``exact``, ``floquet`` and ``houbolt_reed``; 1e-6 for the methods on identified
+        spectra, whose every root-finding step identifies the spectra at a new speed).
     find_flutter : bool
         Locate damping zero crossings by root finding (set False for a quick look).
+    reuse_identified : bool
+        For methods on identified spectra: first narrow each flutter bracket with the rotor
+        speeds whose spectra the context has identified already (by any method), which saves
+        identifications. False: a root find of this method alone (independent of the
+        iterates of other methods on the same context).
 
     Returns
     -------
     FlutterSweep
         A failing point is reported in ``failures`` and the rest of the sweep is kept.
     """
-    v.choice("method", method, METHODS)
+    entry = get_method(method)
     ctx = context if context is not None else SweepContext(case)
     if ctx.case is not case:
         raise ValueError("context belongs to another case")
@@ -570,10 +744,10 @@ def flutter_sweep(
         raise ValueError(f"rotor_speeds must be >= 2 positive increasing values (rad/s), got {speeds}")
     damping_max = v.real_scalar("damping_max", damping_max, low=0.0)
     if flutter_rtol is None:
-        flutter_rtol = _FLUTTER_RTOL.get(method, 1e-8)
+        flutter_rtol = entry.flutter_rtol
     flutter_rtol = v.real_scalar("flutter_rtol", flutter_rtol, low=0.0, low_open=True)
     t_start = time.perf_counter()
-    candidates: list[ModeCandidates | None] = []
+    candidates: list[Modes | None] = []
     failures: list[tuple[float, str]] = []
     iterator = speeds
     if progress:
@@ -646,6 +820,7 @@ def flutter_sweep(
                             labels[j],
                             flutter_rtol,
                             onset=za > 0,
+                            narrow=entry.uses_spectra and reuse_identified,
                         )
                     )
                 except Exception as exc:  # noqa: BLE001 - keep the sweep, report the failure
@@ -680,8 +855,9 @@ def flutter_sweep(
     )
 
 
-def _locate_crossing(ctx, method, options, om_a, om_b, lam_a, lam_b, shape, label, rtol, onset):
-    """Root of the damping ratio of the mode continuing (lam_a -> lam_b) between om_a and om_b."""
+def _locate_crossing(ctx, method, options, om_a, om_b, lam_a, lam_b, shape, label, rtol, onset, narrow):
+    """Root of the damping ratio of the mode continuing (lam_a -> lam_b) between om_a and om_b;
+    ``narrow``: first bracket with the speeds whose spectra ``ctx`` has identified."""
     cache: dict[float, complex] = {float(om_a): complex(lam_a), float(om_b): complex(lam_b)}
 
     def mode_at(om):
@@ -699,7 +875,7 @@ def _locate_crossing(ctx, method, options, om_a, om_b, lam_a, lam_b, shape, labe
     def zeta(om):
         return float(_eigen.damping_ratio(mode_at(om)))
 
-    if method in SPECTRA_METHODS:
+    if narrow:
         # speeds whose spectra are identified already (grid points, other methods' root
         # finding) cost no identification: narrow the bracket with them first
         za = zeta(om_a)
