@@ -34,20 +34,26 @@ def test_floquet_exponents_equal_exact_linearisation(coupled_case, rotor_speed):
     blade, pm, pylon, coupled = coupled_case
     op = ref.operating_point(rotor_speed)
     fl = floquet_analysis(coupled, op)
-    exact = CoupledSystem(pylon, pm.linearize(op), op).eigenvalues
-    assert fl.exponents.size == exact.size
-    match = _closest(exact, fl.exponents)
+    cs = CoupledSystem(pylon, pm.linearize(op), op)
+    exact = cs.eigenvalues
+    assert fl.method == "floquet" and fl.eigenvalues.size == exact.size
+    match = _closest(exact, fl.eigenvalues)
     # every exponent maps to a distinct exact eigenvalue (one-to-one)
     assert len({complex(m) for m in match}) == exact.size
-    rel = np.abs(fl.exponents - match) / np.abs(match)
-    # acceptance 1e-6; the integration tolerance (1e-12) gives ~1e-9
-    assert np.max(rel) < 1e-6
+    rel = np.abs(fl.eigenvalues - match) / np.abs(match)
+    # acceptance 1e-6 (the ceiling); the integration tolerance (1e-12) gives 1.9e-9 (flap, 70)
+    assert np.max(rel) < 1e-8
     freq_exact = np.abs(match.imag)
     oscillatory = freq_exact > 1e-6 * np.max(freq_exact)
-    rel_f = np.abs(np.abs(fl.exponents.imag) - freq_exact)[oscillatory] / freq_exact[oscillatory]
-    assert np.max(rel_f) < 1e-6
-    # the equivalent system is time-invariant (N = 3): each Floquet mode is one harmonic
-    assert np.min(fl.harmonic_share) > 1 - 1e-6
+    rel_f = np.abs(np.abs(fl.eigenvalues.imag) - freq_exact)[oscillatory] / freq_exact[oscillatory]
+    # observed 6.1e-9 (flap, 70 rad/s)
+    assert np.max(rel_f) < 3e-8
+    # the equivalent system is time-invariant (N = 3): each Floquet mode is one harmonic;
+    # observed deficit 2.8e-9 (flap)
+    assert np.min(fl.diagnostics["harmonic_share"]) > 1 - 1e-8
+    # both paths name every mode alike (the flap names through the propeller's mode namer)
+    idx = [int(np.argmin(np.abs(exact - lam))) for lam in fl.eigenvalues]
+    assert list(fl.labels) == [cs.mode_labels[i] for i in idx]
     for lab in ("backward whirl", "forward whirl"):
         assert lab in fl.labels
     if blade == "flap":
@@ -64,9 +70,9 @@ def test_variational_and_cvodes_sensitivities_agree():
     op = ref.operating_point(100.0)
     a = floquet_analysis(coupled, op, n_samples=12)
     b = floquet_analysis(coupled, op, n_samples=12, method="cvodes", rtol=1e-11, atol=1e-13)
-    mb = _closest(b.exponents, a.exponents)
+    mb = _closest(b.eigenvalues, a.eigenvalues)
     # both integrate to ~1e-11; 1e-8 leaves room for CVODES' looser sensitivity error control
-    assert np.max(np.abs(a.exponents - mb) / np.abs(mb)) < 1e-8
+    assert np.max(np.abs(a.eigenvalues - mb) / np.abs(mb)) < 1e-8
 
 
 def test_floquet_rejects_rotor_at_rest():
@@ -80,7 +86,7 @@ def test_floquet_rejects_rotor_at_rest():
 @pytest.mark.parametrize("rotor_speed, stable", [(70.0, True), (130.0, False)])
 def test_nonlinear_coupled_free_decay_damping(rotor_speed, stable):
     """Damping of the least-damped mode extracted (matrix pencil) from a nonlinear coupled
-    simulation after a small pylon disturbance equals the exact eigenvalue's to 5 %."""
+    simulation after a small pylon disturbance equals the exact eigenvalue's."""
     pm = PropellerModel(ref.propeller("rigid"), "wagner")
     pylon = ref.pylon("rigid")
     op = ref.operating_point(rotor_speed)
@@ -98,5 +104,7 @@ def test_nonlinear_coupled_free_decay_damping(rotor_speed, stable):
     y = np.column_stack([sim.q[sel], sim.q_dot[sel] / 20.0])
     res = matrix_pencil(y, dt, order=8)
     j = int(np.argmin(np.abs(res.poles - lam_ref)))
-    assert abs(res.poles[j] - lam_ref) < 1e-3 * abs(lam_ref)
-    assert res.damping_ratio[j] == pytest.approx(zeta_ref, rel=0.05)
+    # second-order kinematic effects of the 1e-4 rad disturbance and the integration tolerance;
+    # observed |dp|/|p| 1.1e-9 and a damping-ratio error of 4.1e-8 (both speeds)
+    assert abs(res.poles[j] - lam_ref) < 1e-8 * abs(lam_ref)
+    assert res.damping_ratio[j] == pytest.approx(zeta_ref, rel=2e-7)

@@ -13,7 +13,17 @@ from whirlrom import reference as ref
 from whirlrom.coupling import CoupledSystem
 from whirlrom.model import PropellerModel
 from whirlrom.structure.rigid_rotor import with_rigid_rotor
-from whirlrom.studies.sweep import SweepContext, flutter_sweep
+from whirlrom.modes import Modes
+from whirlrom.studies.sweep import (
+    METHODS,
+    SweepContext,
+    flutter_sweep,
+    get_method,
+    register_method,
+    registered_methods,
+    solve_point,
+    unregister_method,
+)
 from whirlrom.warnings import WhirlromWarning
 
 
@@ -26,7 +36,7 @@ def test_reference_case_is_a_plain_value():
     assert case.dofs_to_identify == "in-plane"
     with pytest.raises(ValueError, match="rotor_speeds"):
         case.replace(rotor_speeds=(10.0, 5.0))
-    with pytest.raises(ValueError, match="method"):
+    with pytest.raises(ValueError, match=r"registered sweep methods \('rom', 'pk'.*'k-method'"):
         flutter_sweep(case, "k-method")
 
 
@@ -45,7 +55,7 @@ def test_no_aerodynamics_whirl_frequencies_equal_gyroscopic_closed_form(method):
     np.testing.assert_allclose(w_bw, backward, rtol=1e-9)
     np.testing.assert_allclose(w_fw, forward, rtol=1e-9)
     assert np.allclose(res.damping_ratio, 0.0, atol=1e-12)
-    assert res.flutter_points == []
+    assert res.flutter_points == ()
 
 
 def test_exact_and_floquet_flutter_points_agree_rigid_wagner():
@@ -128,8 +138,64 @@ def test_failing_point_is_reported_and_sweep_kept(monkeypatch):
     assert np.all(np.isfinite(others))
 
 
+def test_registry_lists_the_built_in_methods_with_their_properties():
+    assert registered_methods()[: len(METHODS)] == METHODS
+    spectra = {m for m in METHODS if get_method(m).uses_spectra}
+    assert spectra == {"rom", "pk", "g", "cfrf"}
+    assert {m: get_method(m).flutter_rtol for m in METHODS} == {
+        "rom": 1e-6, "pk": 1e-6, "g": 1e-6, "cfrf": 1e-6, "exact": 1e-8, "floquet": 1e-8,
+        "houbolt_reed": 1e-8}
+    with pytest.raises(ValueError, match="registered already"):
+        register_method("exact", get_method("exact").solve)
+    with pytest.raises(TypeError, match="callable"):
+        register_method("broken", 3.0)
+    with pytest.raises(ValueError, match="built-in"):
+        unregister_method("pk")
+
+
+def test_user_method_reusing_exact_gives_the_exact_flutter_point():
+    """A user method registered by name: the exact path restricted to the structural modes
+    (so it tracks fewer modes) finds the same flutter point as 'exact', by the same root find."""
+    calls = []
+
+    def structural_exact(ctx, rotor_speed, options):
+        calls.append(rotor_speed)
+        return get_method("exact").solve(ctx, rotor_speed, options).structural()
+
+    register_method("exact-structural", structural_exact, description="test method")
+    try:
+        assert "exact-structural" in registered_methods()
+        case = ref.case("rigid", n_speeds=6)
+        ctx = SweepContext(case)
+        mine = flutter_sweep(case, "exact-structural", context=ctx)
+        exact = flutter_sweep(case, "exact", context=ctx)
+        assert mine.method == "exact-structural" and set(mine.labels) == {"backward whirl", "forward whirl"}
+        assert len(calls) > len(case.rotor_speeds)  # the grid, then the root find
+        assert mine.onset.rotor_speed == exact.onset.rotor_speed
+        assert mine.onset.frequency_hz == exact.onset.frequency_hz
+        assert ctx.timings["exact-structural"] > 0
+        register_method("not-modes", lambda ctx, om, opts: (1.0,))
+        with pytest.raises(TypeError, match="expected whirlrom.modes.Modes"):
+            solve_point(ctx, "not-modes", 100.0)
+    finally:
+        for name in ("exact-structural", "not-modes"):
+            if name in registered_methods():
+                unregister_method(name)
+    assert "exact-structural" not in registered_methods()
+
+
+def test_solve_point_returns_the_oscillatory_modes():
+    case = ref.case("flap")
+    ctx = SweepContext(case)
+    ms = solve_point(ctx, "exact", 120.0)
+    assert isinstance(ms, Modes) and np.all(ms.eigenvalues.imag > 0)
+    # the flap names come from the linearised propeller's mode namer, not from the sweep
+    assert {"regressive flap", "progressive flap", "collective flap"} <= set(ms.labels)
+
+
 def test_top_level_names():
-    for name in ("Pylon2DOF", "ModalStructure", "CoupledSystem", "flutter_sweep"):
+    for name in ("Pylon2DOF", "ModalStructure", "CoupledSystem", "flutter_sweep", "Modes",
+                 "HubStateSpace", "register_method"):
         assert hasattr(whirlrom, name)
     assert hasattr(ref, "case")
 

@@ -53,11 +53,20 @@ class EigenvalueMeasures:
 
     @property
     def frequency_hz(self) -> np.ndarray:
-        """Damped frequencies ``|Im lambda| / (2 pi)`` of :attr:`eigenvalues`, Hz, same shape."""
-        return frequency_hz(self.eigenvalues)
+        """Damped frequencies ``|Im lambda| / (2 pi)`` of :attr:`eigenvalues`, Hz, same shape
+        (read-only)."""
+        return _read_only(frequency_hz(self.eigenvalues))
 
     @property
     def damping_ratio(self) -> np.ndarray:
         """``zeta = -Re lambda / |lambda|`` of :attr:`eigenvalues` (positive = stable), same
-        shape; 0 where lambda = 0, NaN where lambda is NaN (a lost mode, a failed point)."""
-        return damping_ratio(self.eigenvalues)
+        shape, read-only; 0 where lambda = 0, NaN where lambda is NaN (a lost mode, a failed
+        point)."""
+        return _read_only(damping_ratio(self.eigenvalues))
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a = np.asarray(a)
+    if a.ndim:
+        a.setflags(write=False)
+    return a

@@ -92,6 +92,22 @@ def frozen_array(a, dtype=float, *, copy: bool = True) -> np.ndarray:
     return a
 
 
+class FrozenPickle:
+    """Mixin of frozen dataclasses with read-only arrays: pickling goes through the constructor,
+    so that an unpickled copy has read-only arrays again (plain pickling restores writeable
+    ones)."""
+
+    def __reduce__(self):
+        import dataclasses
+
+        kwargs = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
+        return (_rebuild, (type(self), kwargs))
+
+
+def _rebuild(cls, kwargs):
+    return cls(**kwargs)
+
+
 def label_tuple(name: str, value, valid: tuple[str, ...]) -> tuple[str, ...]:
     """Return ``value`` as a tuple of distinct labels from ``valid`` (at least one).
 

@@ -18,7 +18,6 @@ through (:func:`whirlrom.coupling.connect_hub`). The transfer matrix is
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -71,7 +70,7 @@ def label_names(name: str, value, size: int | None = None) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True, eq=False)
-class HubStateSpace:
+class HubStateSpace(v.FrozenPickle):
     """Real linear model with named signals and input-derivative terms (module notes).
 
     Parameters
@@ -144,11 +143,6 @@ class HubStateSpace:
         set_(self, "inputs", inputs)
         set_(self, "outputs", outputs)
         set_(self, "states", states)
-
-    def __reduce__(self):
-        # rebuild through the constructor, so that the arrays are read-only again
-        kwargs = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
-        return (_construct, (type(self), kwargs))
 
     # ---- sizes --------------------------------------------------------------------------
     @property
@@ -309,10 +303,6 @@ class HubStateSpace:
         sys = control.ss(A, Bp, C, Dp, inputs=list(self.inputs), outputs=list(self.outputs),
                          states=list(self.states) or None)
         return ControlStateSpace(sys=sys, D1=D1p, D2=D2)
-
-
-def _construct(cls, kwargs):
-    return cls(**kwargs)
 
 
 @dataclass(frozen=True, eq=False)

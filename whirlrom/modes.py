@@ -14,6 +14,7 @@ damping ratio ``-Re lambda / |lambda|`` (positive = stable), and the V-g convent
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -40,7 +41,7 @@ def _freeze_value(value):
 
 
 @dataclass(frozen=True, eq=False)
-class Modes(_eigen.EigenvalueMeasures):
+class Modes(v.FrozenPickle, _eigen.EigenvalueMeasures):
     """Modes of a coupled system found by one solver at one operating point.
 
     Parameters
@@ -126,7 +127,7 @@ class Modes(_eigen.EigenvalueMeasures):
     @property
     def omega(self) -> np.ndarray:
         """Damped angular frequency ``|Im lambda|``, rad/s, shape (k,)."""
-        return np.abs(self.eigenvalues.imag)
+        return v.frozen_array(np.abs(self.eigenvalues.imag), copy=False)
 
     @property
     def g(self) -> np.ndarray:
@@ -135,7 +136,7 @@ class Modes(_eigen.EigenvalueMeasures):
         lam = self.eigenvalues
         with np.errstate(divide="ignore", invalid="ignore"):
             g = 2.0 * lam.real / np.abs(lam.imag)
-        return np.where(np.isnan(g), 0.0, g)
+        return v.frozen_array(np.where(np.isnan(g), 0.0, g), copy=False)
 
     @property
     def is_stable(self) -> bool:
@@ -215,8 +216,6 @@ class Modes(_eigen.EigenvalueMeasures):
         labels : sequence of str
             One name per mode.
         """
-        import dataclasses
-
         return dataclasses.replace(self, labels=tuple(labels))
 
     def __repr__(self) -> str:

@@ -390,8 +390,8 @@ class TransferMatrix:
 
     @property
     def s(self) -> np.ndarray:
-        """Complex sample points ``a + i omega`` (1/s), shape (n_freq,)."""
-        return self.abscissa + 1j * self.omega
+        """Complex sample points ``a + i omega`` (1/s), shape (n_freq,) (read-only)."""
+        return v.frozen_array(self.abscissa + 1j * self.omega, complex, copy=False)
 
     @property
     def n_freq(self) -> int:

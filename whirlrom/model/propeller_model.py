@@ -29,7 +29,7 @@ INPUT_NAMES = HUB_DOFS + tuple(f"{d}_dot" for d in HUB_DOFS) + tuple(f"{d}_ddot"
 
 
 @dataclass(frozen=True, eq=False)
-class TrimResult:
+class TrimResult(v.FrozenPickle):
     """Steady state of the isolated propeller with the hub at rest.
 
     Attributes
@@ -156,7 +156,7 @@ class LinearPropeller(HubStateSpace):
 
 
 @dataclass(frozen=True, eq=False)
-class SimulationResult:
+class SimulationResult(v.FrozenPickle):
     """Time histories of a nonlinear propeller simulation (read-only arrays).
 
     Attributes
@@ -192,8 +192,8 @@ class SimulationResult:
 
     @property
     def perturbation_loads(self) -> np.ndarray:
-        """``hub_loads - steady_loads``, shape (n_t, 6)."""
-        return self.hub_loads - self.steady_loads
+        """``hub_loads - steady_loads``, shape (n_t, 6) (read-only)."""
+        return v.frozen_array(self.hub_loads - self.steady_loads, copy=False)
 
     def load(self, label: str) -> np.ndarray:
         """One hub-load history by label.

@@ -43,13 +43,13 @@ class _LagForm(PoleResidueMixin):
 
     @property
     def poles(self) -> np.ndarray:
-        """Real lag poles ``-beta_j / tau``, 1/s."""
-        return (-self.lag_poles / self.time_scale).astype(complex)
+        """Real lag poles ``-beta_j / tau``, 1/s (read-only)."""
+        return v.frozen_array(-self.lag_poles / self.time_scale, complex, copy=False)
 
     @property
     def residues(self) -> np.ndarray:
-        """``-(beta_j / tau) L_j``, shape (n_lags, p, m)."""
-        return (self.poles.real[:, None, None] * self._lag_terms).astype(complex)
+        """``-(beta_j / tau) L_j``, shape (n_lags, p, m) (read-only)."""
+        return v.frozen_array(self.poles.real[:, None, None] * self._lag_terms, complex, copy=False)
 
     def evaluate(self, s) -> np.ndarray:
         """``H[n_s, p, m]`` at complex points ``s`` (1/s), in the lag form itself.
@@ -120,7 +120,7 @@ def _dimensional_polynomial(coefficients: np.ndarray, lag_constant: np.ndarray, 
     out = np.zeros((k, *lag_constant.shape))
     out[: coefficients.shape[0]] = coefficients * (tau ** np.arange(coefficients.shape[0]))[:, None, None]
     out[0] += lag_constant
-    return out
+    return v.frozen_array(out, copy=False)
 
 
 def _rfa_evaluate(pbar, coefficients, lag_poles, lag_terms) -> np.ndarray:

@@ -48,7 +48,6 @@ before truncation.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import logging
 import math
@@ -121,7 +120,7 @@ _METHOD_NAMES = {"vf": "vector fitting", "roger": "Roger", "minimum-state": "min
 # small result objects
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False, repr=False)
-class FitAccuracy(_EntryErrors):
+class FitAccuracy(v.FrozenPickle, _EntryErrors):
     """Per-entry accuracy of a ROM against sampled spectra (the project metric, module notes).
 
     Attributes
@@ -166,10 +165,6 @@ class FitAccuracy(_EntryErrors):
         object.__setattr__(self, "outputs", tuple(self.outputs))
         object.__setattr__(self, "inputs", tuple(self.inputs))
 
-    def __reduce__(self):
-        # rebuild through the constructor, so that the arrays are read-only again
-        return (_rebuild, (type(self), {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}))
-
     def max(self) -> float:
         """Largest relative error over all entries."""
         return float(np.max(self.relative)) if self.relative.size else 0.0
@@ -206,6 +201,12 @@ class PoleTable:
     damping_ratio: np.ndarray
     n_states: np.ndarray
 
+    def __post_init__(self):
+        object.__setattr__(self, "poles", v.frozen_array(self.poles, complex))
+        for name in ("frequency_hz", "natural_frequency_hz", "damping_ratio"):
+            object.__setattr__(self, name, v.frozen_array(getattr(self, name)))
+        object.__setattr__(self, "n_states", v.frozen_array(self.n_states, np.int64))
+
     def __len__(self) -> int:
         return int(self.poles.size)
 
@@ -232,7 +233,7 @@ class PoleTable:
 # the ROM
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False, repr=False)
-class PropellerROM:
+class PropellerROM(v.FrozenPickle):
     """Real state-space ROM of the isolated propeller's hub transfer matrix.
 
     ``x_a' = A x_a + B X``, ``F = C x_a + D0 X + D1 X' + D2 X''``, i.e.
@@ -333,10 +334,6 @@ class PropellerROM:
         set_(self, "residues", v.frozen_array(residues, complex))
         set_(self, "pole_states", v.frozen_array(ps.astype(np.int64), np.int64))
         set_(self, "provenance", wio.freeze(prov, name="provenance"))
-
-    def __reduce__(self):
-        # rebuild through the constructor, so that the arrays are read-only again
-        return (_rebuild, (type(self), {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}))
 
     # ---- sizes ----------------------------------------------------------------------------
     @property
@@ -646,10 +643,6 @@ class PropellerROM:
 # --------------------------------------------------------------------------------------------
 # helpers
 # --------------------------------------------------------------------------------------------
-def _rebuild(cls, kwargs):
-    return cls(**kwargs)
-
-
 def _unstable(poles: np.ndarray) -> np.ndarray:
     poles = np.asarray(poles, complex)
     return poles.real > _UNSTABLE_TOL * np.maximum(1.0, np.abs(poles))

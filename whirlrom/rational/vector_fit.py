@@ -82,6 +82,9 @@ class VectorFitIteration:
     change: float
     relative_error: float
 
+    def __post_init__(self):
+        object.__setattr__(self, "poles", v.frozen_array(self.poles, complex))
+
 
 @dataclass(frozen=True, eq=False)
 class VectorFitResult(PoleResidueMixin):

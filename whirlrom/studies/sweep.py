@@ -123,7 +123,7 @@ Version 1: datasets ``rotor_speeds`` (n,) [rad/s], ``airspeeds`` (n,) [m/s], ``e
 
 
 @dataclass(frozen=True, eq=False)
-class FlutterSweep(_eigen.EigenvalueMeasures):
+class FlutterSweep(v.FrozenPickle, _eigen.EigenvalueMeasures):
     """Tracked modes over a rotor-speed sweep and the flutter points of one method.
 
     Immutable: read-only arrays, tuples and a read-only ``timings`` mapping.
