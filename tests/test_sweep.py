@@ -203,24 +203,38 @@ def test_top_level_names():
 # --------------------------------------------------------------------- identification-based methods
 @pytest.fixture(scope="module")
 def rigid_sweeps():
-    """All methods on one shared context (the identified spectra are reused across methods)."""
+    """All methods on one shared context (the identified spectra at the grid speeds are reused
+    across methods); the flutter points of pk, g and cfrf are root finds of their own
+    (reuse_identified=False), not narrowed with the speeds other methods identified."""
     case = ref.case("rigid", n_speeds=6)
     ctx = SweepContext(case)
-    return {m: flutter_sweep(case, m, context=ctx) for m in ("exact", "floquet", "rom", "pk", "g", "cfrf")}
+    out = {m: flutter_sweep(case, m, context=ctx) for m in ("exact", "floquet", "rom")}
+    out.update({m: flutter_sweep(case, m, context=ctx, reuse_identified=False)
+                for m in ("pk", "g", "cfrf")})
+    return out
 
 
 @pytest.mark.slow
 def test_rigid_wagner_flutter_points_agree_across_methods(rigid_sweeps):
-    """Acceptance: rom, exact and floquet agree to 0.1 % on the flutter rotor speed and
-    frequency; pk and g within 1 %; the unstable mode is the backward whirl."""
+    """Acceptance (ceilings): rom, exact and floquet agree to 0.1 % on the flutter rotor speed
+    and frequency, pk, g and cfrf within 1 %; the unstable mode is the backward whirl. The
+    tolerances are a few times the observed differences (speed, frequency): floquet 5.9e-14,
+    1.2e-14 (the exponents agree to 1e-9); rom 3.2e-5, 5.3e-6 (pulse identification and fit);
+    pk 3.7e-8, 8.2e-9; g 4.3e-8, 9.0e-9; cfrf 4.7e-8, 9.7e-9 (identification noise, each its
+    own Brent root find to 1e-6)."""
     ref_pt = rigid_sweeps["exact"].onset
     assert ref_pt.mode == "backward whirl"
-    for method, tol in (("floquet", 1e-3), ("rom", 1e-3), ("pk", 1e-2), ("g", 1e-2), ("cfrf", 1e-2)):
+    tols = {"floquet": (1e-10, 1e-10), "rom": (1e-4, 2e-5), "pk": (2e-7, 4e-8), "g": (2e-7, 4e-8),
+            "cfrf": (2e-7, 4e-8)}
+    for method, (tol_speed, tol_freq) in tols.items():
         p = rigid_sweeps[method].onset
         assert p is not None, method
         assert p.mode == "backward whirl", method
-        assert p.rotor_speed == pytest.approx(ref_pt.rotor_speed, rel=tol), method
-        assert p.frequency_hz == pytest.approx(ref_pt.frequency_hz, rel=tol), method
+        assert p.rotor_speed == pytest.approx(ref_pt.rotor_speed, rel=tol_speed), method
+        assert p.frequency_hz == pytest.approx(ref_pt.frequency_hz, rel=tol_freq), method
+    # independent root finds: the three frequency-domain methods do not share iterates
+    speeds = {rigid_sweeps[m].onset.rotor_speed for m in ("pk", "g", "cfrf")}
+    assert len(speeds) == 3
 
 
 def _structure_with_axial_dof():
@@ -237,9 +251,10 @@ def _structure_with_axial_dof():
 @pytest.mark.slow
 @pytest.mark.parametrize("axial", [False, True])
 def test_flap_modes_found_by_cfrf_and_rom(axial):
-    """Flap blades: cfrf and rom find both cyclic flap modes within 1 % of the exact coupled
-    linearisation; the collective flap mode appears only when the structure moves the hub
-    axially (it is reactionless for pitch and yaw)."""
+    """Flap blades: cfrf and rom find both cyclic flap modes (acceptance 1 %) at the frequencies
+    of the exact coupled linearisation; the collective flap mode appears only when the
+    structure moves the hub axially (it is reactionless for pitch and yaw). Observed frequency
+    errors: cfrf 3.4e-5 (the fit of the coupled FRF), rom 1.7e-7."""
     from whirlrom.studies.sweep import solve_point
 
     case = ref.case("flap")
@@ -251,14 +266,14 @@ def test_flap_modes_found_by_cfrf_and_rom(axial):
     exact = solve_point(ctx, "exact", om)
     freqs = dict(zip(exact.labels, exact.frequency_hz, strict=False))
     assert {"regressive flap", "progressive flap", "collective flap"} <= set(freqs)
-    for method in ("cfrf", "rom"):
+    for method, tol in (("cfrf", 1e-4), ("rom", 1e-6)):
         got = solve_point(ctx, method, om)
         found = dict(zip(got.labels, got.frequency_hz, strict=False))
         for mode in ("regressive flap", "progressive flap"):
             assert mode in found, (method, got.labels)
-            assert found[mode] == pytest.approx(freqs[mode], rel=0.01), (method, mode)
+            assert found[mode] == pytest.approx(freqs[mode], rel=tol), (method, mode)
         if axial:
             assert "collective flap" in found, (method, got.labels)
-            assert found["collective flap"] == pytest.approx(freqs["collective flap"], rel=0.01)
+            assert found["collective flap"] == pytest.approx(freqs["collective flap"], rel=tol)
         else:
             assert "collective flap" not in found, (method, got.labels)

@@ -134,7 +134,7 @@ class SpectrumError(_EntryErrors):
     error 0 if it matches exactly and ``inf`` otherwise; use ``ignore_small`` in :meth:`max`
     to skip entries that are zero by symmetry (their reference is round-off).
 
-    Attributes
+    Parameters
     ----------
     relative : ndarray, shape (n_out, n_in)
         Relative error per entry (dimensionless).
@@ -395,14 +395,17 @@ class TransferMatrix:
 
     @property
     def n_freq(self) -> int:
+        """Number of samples."""
         return int(self.omega.size)
 
     @property
     def n_outputs(self) -> int:
+        """Number of outputs (rows)."""
         return len(self.outputs)
 
     @property
     def n_inputs(self) -> int:
+        """Number of inputs (columns)."""
         return len(self.inputs)
 
     @property
@@ -422,7 +425,15 @@ class TransferMatrix:
         return v.frozen_array(u, None, copy=False)
 
     def unit(self, output: str, input: str) -> str:  # noqa: A002
-        """Unit of entry ``output / input`` (e.g. ``'N/m'``)."""
+        """Unit of entry ``output / input`` (e.g. ``'N/m'``).
+
+        Parameters
+        ----------
+        output : str
+            Row (load) label.
+        input : str
+            Column (hub-DOF) label.
+        """
         self._index(output, input)
         return entry_unit(output, input)
 
@@ -432,7 +443,15 @@ class TransferMatrix:
         return i, j
 
     def entry(self, output: str, input: str) -> np.ndarray:  # noqa: A002
-        """Samples of entry ``d output / d input``, complex, shape (n_freq,) (read-only view)."""
+        """Samples of entry ``d output / d input``, complex, shape (n_freq,) (read-only view).
+
+        Parameters
+        ----------
+        output : str
+            Row (load) label.
+        input : str
+            Column (hub-DOF) label.
+        """
         i, j = self._index(output, input)
         return self.H[:, i, j]
 

@@ -74,7 +74,7 @@ def flap_pole_errors(rom, lin):
     """Relative error of the ROM pole closest to each lightly damped exact pole that the
     in-plane spectra contain (modal residue of the exact model; this drops the collective flap
     pole, which does not reach the cyclic loads)."""
-    hub = lin.hub
+    hub = lin  # the linearised propeller is a HubStateSpace
     lam, V = np.linalg.eig(hub.A)
     W = np.linalg.inv(V)
     cols = [HUB_DOFS.index(d) for d in IN_PLANE]

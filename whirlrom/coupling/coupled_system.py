@@ -63,7 +63,7 @@ _WHIRL_MIN = 0.05
 class HubConnection:
     """Rows of the hub mode shapes that connect a structure with a hub model.
 
-    Attributes
+    Parameters
     ----------
     inputs : tuple of str
         Labels of the model's inputs (``m``).
@@ -402,6 +402,7 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
     # ------------------------------------------------------------------ assembly
     @property
     def n_dofs(self) -> int:
+        """Number of structural DOFs ``n``."""
         return int(np.asarray(self.structure.M).shape[0])
 
     @property
@@ -411,6 +412,7 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
 
     @property
     def dofs(self) -> tuple[str, ...]:
+        """Names of the structural DOFs."""
         return tuple(self.structure.dofs)
 
     @property

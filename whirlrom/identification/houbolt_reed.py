@@ -359,7 +359,7 @@ class HouboltReedDerivatives:
     The transfer is that of :attr:`state_space`, a state-free
     :class:`~whirlrom.hub_model.HubStateSpace` with feed-through ``(K, D, 0)``.
 
-    Attributes
+    Parameters
     ----------
     K : ndarray, shape (6, 6)
         Stiffness matrix ``dF_i / dX_j`` (rows ``Fx..Mz``, columns ``x..psi``): N/m, N/rad,

@@ -32,7 +32,7 @@ INPUT_NAMES = HUB_DOFS + tuple(f"{d}_dot" for d in HUB_DOFS) + tuple(f"{d}_ddot"
 class TrimResult(v.FrozenPickle):
     """Steady state of the isolated propeller with the hub at rest.
 
-    Attributes
+    Parameters
     ----------
     op : OperatingPoint
         Flight condition trimmed at.
@@ -116,8 +116,8 @@ class LinearPropeller(HubStateSpace):
         (:func:`whirlrom.coupling.names.mode_namer_for`).
     propeller : Propeller
         The propeller linearised (keyword only, as the following).
-    aero : str
-        Aerodynamic model of the linearisation.
+    aero : str or object
+        Aerodynamic model of the linearisation (its name, e.g. ``'wagner'``).
     op : OperatingPoint
         Flight condition.
     trim : TrimResult
@@ -127,7 +127,7 @@ class LinearPropeller(HubStateSpace):
     """
 
     propeller: Propeller = field(kw_only=True)
-    aero: str = field(kw_only=True)
+    aero: object = field(kw_only=True)
     op: OperatingPoint = field(kw_only=True)
     trim: TrimResult = field(kw_only=True)
     azimuth: float = field(default=0.0, kw_only=True)
@@ -159,7 +159,7 @@ class LinearPropeller(HubStateSpace):
 class SimulationResult(v.FrozenPickle):
     """Time histories of a nonlinear propeller simulation (read-only arrays).
 
-    Attributes
+    Parameters
     ----------
     t : ndarray, shape (n_t,)
         Time, s.

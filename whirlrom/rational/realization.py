@@ -54,13 +54,19 @@ class RationalModel(Protocol):
     """Minimal interface of every rational fit (see the module docstring)."""
 
     @property
-    def poles(self) -> np.ndarray: ...
+    def poles(self) -> np.ndarray:
+        """Poles ``(n_poles,)``, complex, 1/s, conjugate pairs adjacent."""
+        ...
 
     @property
-    def residues(self) -> np.ndarray: ...
+    def residues(self) -> np.ndarray:
+        """Residues ``(n_poles, p, m)``, complex."""
+        ...
 
     @property
-    def polynomial(self) -> np.ndarray: ...
+    def polynomial(self) -> np.ndarray:
+        """Polynomial terms ``(k + 1, p, m)``, real: ``D0 [, D1 [, D2]]``."""
+        ...
 
     def evaluate(self, s) -> np.ndarray:
         """Transfer matrix ``H[n_s, p, m]`` of the fit at complex points.

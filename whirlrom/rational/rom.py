@@ -123,7 +123,7 @@ _METHOD_NAMES = {"vf": "vector fitting", "roger": "Roger", "minimum-state": "min
 class FitAccuracy(v.FrozenPickle, _EntryErrors):
     """Per-entry accuracy of a ROM against sampled spectra (the project metric, module notes).
 
-    Attributes
+    Parameters
     ----------
     relative : ndarray, shape (p, m)
         ``max_k |H_rom - H| / scale`` per entry (dimensionless).
@@ -181,7 +181,7 @@ class FitAccuracy(v.FrozenPickle, _EntryErrors):
 class PoleTable:
     """The ROM's poles, one per real pole or conjugate pair (``Im >= 0`` representative).
 
-    Attributes
+    Parameters
     ----------
     poles : ndarray of complex, shape (k,)
         Poles, 1/s (real poles first, then pairs by frequency).
@@ -353,14 +353,17 @@ class PropellerROM(v.FrozenPickle):
 
     @property
     def D0(self) -> np.ndarray:
+        """Loads per unit hub motion (stiffness-like), ``D[0]``, (p, m)."""
         return self.D[0]
 
     @property
     def D1(self) -> np.ndarray:
+        """Loads per unit hub velocity (damping-like), ``D[1]``, (p, m)."""
         return self.D[1]
 
     @property
     def D2(self) -> np.ndarray:
+        """Loads per unit hub acceleration (mass-like), ``D[2]``, (p, m)."""
         return self.D[2]
 
     @property

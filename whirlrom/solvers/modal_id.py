@@ -43,7 +43,7 @@ class ModalIdResult:
     For real records each complex-conjugate pair is listed once (``Im lambda > 0``) and real
     poles once.
 
-    Attributes
+    Parameters
     ----------
     poles : ndarray, complex, shape (k,)
         Continuous-time poles ``lambda``, 1/s.

@@ -349,10 +349,13 @@ def _labels(structure, P: np.ndarray, U: np.ndarray, mats: _PKMatrices) -> tuple
 class PKSweepResult:
     """pk roots along a sequence of operating points, modes in consistent columns.
 
+    Parameters
+    ----------
+    steps : sequence of Modes
+        The pk result of every step (:func:`pk_solve`), modes in the same order.
+
     Attributes
     ----------
-    steps : tuple of Modes
-        The pk result of every step (:func:`pk_solve`).
     eigenvalues : ndarray, complex, shape (n_steps, n_modes)
         Roots, 1/s.
     shapes : ndarray, complex, shape (n_steps, n, n_modes)

@@ -140,7 +140,7 @@ def assign_modes(prev_eigs, prev_vecs, eigs, vecs, weight: float = 1.0,
 class TrackedModes(_eigen.EigenvalueMeasures):
     """Modes followed consistently over a sequence of steps (read-only arrays).
 
-    Attributes
+    Parameters
     ----------
     eigenvalues : ndarray, complex, shape (n_steps, n_modes)
         Column ``j`` is the same physical mode at every step.

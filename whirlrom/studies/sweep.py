@@ -82,7 +82,7 @@ class SweepPointError(RuntimeError):
 class FlutterPoint:
     """A zero crossing of a tracked mode's damping.
 
-    Attributes
+    Parameters
     ----------
     rotor_speed : float
         rad/s.
@@ -106,6 +106,7 @@ class FlutterPoint:
 
     @property
     def rotor_speed_rpm(self) -> float:
+        """Rotor speed, rpm."""
         return self.rotor_speed * 30.0 / math.pi
 
 
@@ -128,7 +129,7 @@ class FlutterSweep(v.FrozenPickle, _eigen.EigenvalueMeasures):
 
     Immutable: read-only arrays, tuples and a read-only ``timings`` mapping.
 
-    Attributes
+    Parameters
     ----------
     method : str
         Sweep method (a name of :func:`registered_methods`).
@@ -291,6 +292,7 @@ class SweepContext:
 
     @property
     def model(self):
+        """The case's :class:`~whirlrom.model.PropellerModel` (built once)."""
         from ..model import PropellerModel
 
         if self._model is None:
@@ -299,6 +301,7 @@ class SweepContext:
 
     @property
     def coupled_model(self):
+        """The case's coupled CasADi model (structure + propeller, built once; Floquet)."""
         from ..model.coupled import CoupledPropellerModel
 
         if self._coupled is None:
@@ -306,7 +309,13 @@ class SweepContext:
         return self._coupled
 
     def spectra(self, rotor_speed: float):
-        """Pulse-identified :class:`~whirlrom.TransferMatrix` at ``rotor_speed`` (cached)."""
+        """Pulse-identified :class:`~whirlrom.TransferMatrix` at ``rotor_speed`` (cached).
+
+        Parameters
+        ----------
+        rotor_speed : float
+            Rotor speed, rad/s (the airspeed follows the case's advance ratio).
+        """
         key = float(rotor_speed)
         if key not in self._spectra:
             from ..identification import Pulse, identify
@@ -332,7 +341,13 @@ class SweepContext:
         return list(self._spectra)
 
     def rom(self, rotor_speed: float):
-        """ROM fitted to :meth:`spectra` at ``rotor_speed`` (cached)."""
+        """ROM fitted to :meth:`spectra` at ``rotor_speed`` (cached).
+
+        Parameters
+        ----------
+        rotor_speed : float
+            Rotor speed, rad/s.
+        """
         key = float(rotor_speed)
         if key not in self._roms:
             from ..rational import fit_rom
@@ -351,7 +366,7 @@ class SweepContext:
 class SweepMethod:
     """A registered sweep method.
 
-    Attributes
+    Parameters
     ----------
     name : str
         Name used in ``flutter_sweep(case, name)``.
