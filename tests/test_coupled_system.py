@@ -12,6 +12,7 @@ from whirlrom import reference
 from whirlrom.coupling import CoupledSystem, connect_hub
 from whirlrom.hub_model import HubStateSpace
 from whirlrom.labels import HUB_DOFS, HUB_LOADS
+from whirlrom.model import PropellerModel
 from whirlrom.propeller import OperatingPoint
 from whirlrom.structure import ModalStructure, Pylon2DOF
 from whirlrom.warnings import AssumptionWarning
@@ -385,9 +386,8 @@ def test_singular_coupled_mass_is_reported():
 
 @pytest.fixture(scope="module")
 def propeller_models():
-    pm = pytest.importorskip("whirlrom.model.propeller_model")
-    return (pm.PropellerModel(reference.propeller("rigid"), aero="wagner"),
-            pm.PropellerModel(reference.propeller("rigid-mass"), aero="wagner"))
+    return (PropellerModel(reference.propeller("rigid"), aero="wagner"),
+            PropellerModel(reference.propeller("rigid-mass"), aero="wagner"))
 
 
 @pytest.mark.parametrize("om, rho", [(70.0, 0.0), (70.0, 1.225), (reference.ROTOR_SPEED, 1.225)])
@@ -419,3 +419,45 @@ def test_operating_point_mismatch_warns(propeller_models):
     assert CoupledSystem(reference.pylon(), lin).op == reference.operating_point(60.0)
     with pytest.raises(ValueError, match="op is required"):
         CoupledSystem(reference.pylon(), lag_model(60.0))
+
+
+def test_hub_state_space_interface():
+    """transfer is vectorised over frequency (same as one frequency at a time), validates its
+    argument, and select/poles/is_stable/shape describe the same model."""
+    hub = lag_model(70.0, mass=0.5)
+    w = np.array([0.0, 3.0, 41.0])
+    H = hub.transfer(w)
+    assert H.shape == (3, 4, 4)
+    for k, wk in enumerate(w):
+        assert np.array_equal(hub.transfer(wk)[0], H[k])
+    assert hub.transfer_s(1j * w) == pytest.approx(H, rel=0, abs=0)
+    with pytest.raises(TypeError, match="real angular frequencies"):
+        hub.transfer(1j * w)
+    with pytest.raises(ValueError, match="dimension"):
+        hub.transfer(np.ones((2, 2)))
+    with pytest.raises(ValueError, match="non-finite"):
+        hub.transfer([np.nan])
+    assert hub.shape == (4, 4) and hub.n_states == 1
+    assert np.array_equal(hub.poles(), np.linalg.eigvals(hub.A)) and hub.is_stable
+    sub = hub.select(inputs=("psi", "theta"), outputs=("Mz",))
+    assert sub.inputs == ("psi", "theta") and sub.outputs == ("Mz",)
+    assert np.array_equal(sub.transfer(w), H[:, [3], :][:, :, [3, 2]])
+    assert hub.hub_state_space() is hub
+
+
+def test_linear_propeller_is_a_hub_state_space(propeller_models):
+    """The exact linearisation is a HubStateSpace with its metadata; the 18-column Jacobian form
+    of the multi-blade matrices maps back to B[3, n, 6] and D[3, 6, 6]."""
+    massless, massive = propeller_models
+    op = reference.operating_point(90.0)
+    lin = massive.linearize(op)
+    assert isinstance(lin, HubStateSpace)
+    assert lin.inputs == HUB_DOFS and lin.outputs == HUB_LOADS and lin.op == op
+    assert lin.trim.op == op and lin.azimuth == 0.0 and lin.aero == "wagner"
+    A, Bj, C, Dj = lin.jacobian_form()
+    assert Bj.shape == (lin.n_states, 18) and Dj.shape == (6, 18)
+    assert np.array_equal(Bj.reshape(lin.n_states, 3, 6).transpose(1, 0, 2), lin.B)
+    assert np.array_equal(Dj.reshape(6, 3, 6).transpose(1, 0, 2), lin.D)
+    # rigid blades carry no flap states: no mode namer
+    assert lin.mode_namer is None
+    assert lin.select(inputs=("theta",), outputs=("My",)).states == lin.states

@@ -252,8 +252,26 @@ def test_label_slicing_errors():
 # ---------------------------------------------------------------------------------------
 def test_at_reproduces_samples():
     tm = make_tm(n=101)
-    # at the knots the spline equals the data; only the polynomial evaluation round-off remains
-    np.testing.assert_allclose(tm.at(tm.omega), tm.H, rtol=1e-13, atol=1e-13 * np.abs(tm.H).max())
+    # at the sample frequencies the interpolant is the data itself (also at the last sample,
+    # where the end cubic alone would leave polynomial-evaluation round-off)
+    np.testing.assert_array_equal(tm.at(tm.omega), tm.H)
+    np.testing.assert_array_equal(tm.at(tm.omega[[7, 0, -1]]), tm.H[[7, 0, -1]])
+
+
+def test_transfer_is_the_frequency_response_protocol():
+    """transfer(omega): the interpolant inside the band (the solvers' protocol), a clear error
+    outside it and for spectra sampled off the imaginary axis."""
+    tm = make_tm(n=101)
+    w = np.array([tm.omega[3], 0.5 * (tm.omega[10] + tm.omega[11]), tm.omega[-1]])
+    np.testing.assert_array_equal(tm.transfer(w), tm.at(w))
+    with pytest.raises(ValueError, match="outside the sampled band"):
+        tm.transfer([tm.omega[-1] * 1.01])
+    with pytest.raises(TypeError, match="real angular frequencies"):
+        tm.transfer([1j])
+    windowed = tm.with_provenance(exponential_window=5.0)
+    assert windowed.abscissa == 5.0
+    with pytest.raises(ValueError, match="exponential window"):
+        windowed.transfer(w)
 
 
 def test_at_reproduces_cubics_exactly_on_uneven_grid():
