@@ -12,8 +12,8 @@ import whirlrom
 from whirlrom import reference as ref
 from whirlrom.coupling import CoupledSystem
 from whirlrom.model import PropellerModel
-from whirlrom.structure.rigid_rotor import with_rigid_rotor
 from whirlrom.modes import Modes
+from whirlrom.structure.rigid_rotor import with_rigid_rotor
 from whirlrom.studies.sweep import (
     METHODS,
     SweepContext,
