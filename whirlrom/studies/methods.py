@@ -1,0 +1,277 @@
+"""The registry of sweep methods: how each method solves the coupled modes at one rotor speed.
+
+A sweep method is a function ``solve(ctx, rotor_speed, options) -> Modes`` with properties
+(:class:`SweepMethod`): whether it works on the context's identified spectra and its default
+flutter-speed tolerance. :func:`whirlrom.flutter_sweep` and :func:`whirlrom.studies.sweep.solve_point`
+look methods up by name here; the built-in ones are registered on import, a user adds one with
+:func:`register_method`.
+
+Built-in methods (see :mod:`whirlrom.studies.sweep`): ``rom``, ``pk``, ``g``, ``cfrf`` (on the
+identified spectra), ``exact``, ``floquet``, ``houbolt_reed``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validation as v
+from ..modes import Modes
+
+__all__ = [
+    "METHODS", "SweepMethod", "register_method", "unregister_method", "registered_methods",
+    "get_method",
+]
+
+METHODS = ("rom", "pk", "g", "cfrf", "exact", "floquet", "houbolt_reed")
+"""The built-in sweep methods (all registered methods: :func:`registered_methods`)."""
+# default relative tolerance of flutter rotor speeds: each step of an identification-based
+# method identifies the spectra anew, and their accuracy (~1e-5) bounds what a tighter
+# tolerance could mean
+_SPECTRA_RTOL = 1e-6
+_MODEL_RTOL = 1e-8
+
+
+@dataclass(frozen=True)
+class SweepMethod:
+    """A registered sweep method.
+
+    Parameters
+    ----------
+    name : str
+        Name used in ``flutter_sweep(case, name)``.
+    solve : callable
+        ``solve(ctx, rotor_speed, options) -> Modes``: the coupled modes at one rotor speed
+        (rad/s) of ``ctx.case``, with the method's keyword ``options`` (a dict, possibly empty).
+    uses_spectra : bool
+        Whether the method works on the identified spectra of the context (``ctx.spectra``):
+        its flutter-point root finding then first narrows the bracket with rotor speeds whose
+        spectra are identified already.
+    flutter_rtol : float
+        Default relative tolerance of its flutter rotor speeds.
+    description : str
+        One line for listings.
+    """
+
+    name: str
+    solve: Callable
+    uses_spectra: bool = False
+    flutter_rtol: float = _MODEL_RTOL
+    description: str = ""
+
+
+_REGISTRY: dict[str, SweepMethod] = {}
+
+
+def register_method(name: str, solve: Callable, *, uses_spectra: bool = False,
+                    flutter_rtol: float | None = None, description: str = "",
+                    replace: bool = False) -> SweepMethod:
+    """Register a sweep method under ``name`` (usable by :func:`whirlrom.flutter_sweep` and
+    :func:`whirlrom.studies.sweep.solve_point`).
+
+    Parameters
+    ----------
+    name : str
+        Method name (non-empty).
+    solve : callable
+        ``solve(ctx, rotor_speed, options) -> whirlrom.modes.Modes``: the coupled modes of
+        ``ctx.case`` at ``rotor_speed`` (rad/s; the airspeed follows the case's advance ratio,
+        ``ctx.case.operating_point(rotor_speed)``), with the method's keyword ``options``
+        (dict). It may return every root; the sweep keeps those with ``Im lambda > 0``. Use
+        ``ctx.model``, ``ctx.spectra(rotor_speed)``, ``ctx.rom(rotor_speed)`` for shared,
+        cached models.
+    uses_spectra : bool
+        The method works on ``ctx.spectra`` (identified spectra): its flutter points use the
+        default tolerance 1e-6 and bracket with already identified speeds.
+    flutter_rtol : float, optional
+        Default relative tolerance of its flutter rotor speeds (default 1e-6 with
+        ``uses_spectra``, else 1e-8).
+    description : str
+        One line for listings.
+    replace : bool
+        Allow replacing a registered method of the same name.
+
+    Returns
+    -------
+    SweepMethod
+
+    Raises
+    ------
+    ValueError
+        ``name`` is registered already (and not ``replace``) or empty.
+    TypeError
+        ``solve`` is not callable.
+
+    Examples
+    --------
+    A method that reuses the exact path but keeps only the structural modes::
+
+        def structural_exact(ctx, rotor_speed, options):
+            return get_method("exact").solve(ctx, rotor_speed, options).structural()
+
+        register_method("exact-structural", structural_exact)
+        sweep = whirlrom.flutter_sweep(case, "exact-structural")
+    """
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"name must be a non-empty string, got {name!r}")
+    if not callable(solve):
+        raise TypeError(f"solve must be callable (ctx, rotor_speed, options) -> Modes, got {solve!r}")
+    if name in _REGISTRY and not replace:
+        raise ValueError(f"a sweep method {name!r} is registered already; pass replace=True to replace it")
+    rtol = (_SPECTRA_RTOL if uses_spectra else _MODEL_RTOL) if flutter_rtol is None else flutter_rtol
+    rtol = v.real_scalar("flutter_rtol", rtol, low=0.0, low_open=True)
+    entry = SweepMethod(name=name, solve=solve, uses_spectra=bool(uses_spectra), flutter_rtol=rtol,
+                        description=str(description))
+    _REGISTRY[name] = entry
+    return entry
+
+
+def unregister_method(name: str) -> None:
+    """Remove a user method from the registry (built-in methods cannot be removed).
+
+    Parameters
+    ----------
+    name : str
+        A registered method name.
+    """
+    get_method(name)
+    if name in METHODS:
+        raise ValueError(f"{name!r} is a built-in method and cannot be removed")
+    del _REGISTRY[name]
+
+
+def registered_methods() -> tuple[str, ...]:
+    """Names of the registered sweep methods (built-in ones first)."""
+    return tuple(_REGISTRY)
+
+
+def get_method(name: str) -> SweepMethod:
+    """The registered method ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Method name.
+
+    Raises
+    ------
+    ValueError
+        Unknown name (the message lists the registered methods).
+    """
+    if not isinstance(name, str) or name not in _REGISTRY:
+        raise ValueError(f"method must be one of the registered sweep methods {registered_methods()}, "
+                         f"got {name!r} (add one with whirlrom.studies.sweep.register_method)")
+    return _REGISTRY[name]
+
+
+def _solve_exact(ctx, rotor_speed, options) -> Modes:
+    from ..coupling import CoupledSystem
+
+    op = ctx.case.operating_point(rotor_speed)
+    # the linearised propeller names its flap modes itself (mode-namer hook)
+    return CoupledSystem(ctx.case.structure, ctx.model.linearize(op), op).modes()
+
+
+def _solve_floquet(ctx, rotor_speed, options) -> Modes:
+    from ..solvers.floquet import floquet_analysis
+
+    return floquet_analysis(ctx.coupled_model, ctx.case.operating_point(rotor_speed), **options)
+
+
+def _solve_houbolt_reed(ctx, rotor_speed, options) -> Modes:
+    from ..coupling import CoupledSystem
+    from ..identification.houbolt_reed import houbolt_reed
+
+    case = ctx.case
+    op = case.operating_point(rotor_speed)
+    # the classical counterpart of the case's aerodynamics: Theodorsen-corrected for Wagner,
+    # plain quasi-steady for a quasi-steady case (unless asked otherwise)
+    hr = houbolt_reed(case.propeller, op, theodorsen=options.get("theodorsen", case.aero == "wagner"))
+    return CoupledSystem(case.rigid_structure, hr, op).modes()
+
+
+def _solve_rom(ctx, rotor_speed, options) -> Modes:
+    from ..coupling import CoupledSystem
+
+    case = ctx.case
+    ms = CoupledSystem(case.structure, ctx.rom(rotor_speed), case.operating_point(rotor_speed)).modes()
+    return _name_flap_modes_by_whirl(ms, case)
+
+
+def _solve_pk(ctx, rotor_speed, options) -> Modes:
+    from ..solvers.pk import pk_solve
+
+    case = ctx.case
+    return pk_solve(case.structure, ctx.spectra(rotor_speed), case.operating_point(rotor_speed), **options)
+
+
+def _solve_g(ctx, rotor_speed, options) -> Modes:
+    from ..solvers.g_method import g_method
+
+    case = ctx.case
+    opts = dict(options)
+    tm = ctx.spectra(rotor_speed)
+    if "omega" not in opts:
+        # structural roots only: sweep up to 2.5x the highest in-vacuo frequency (the
+        # first-order expansion locks on to the propeller poles inside H above that;
+        # those modes are the cFRF method's)
+        from ..solvers.pk import in_vacuo_modes
+
+        w_max = min(2.5 * float(np.max(np.abs(in_vacuo_modes(case.structure, rotor_speed)[0]))), tm.omega[-1])
+        opts["omega"] = tm.omega[tm.omega <= w_max]
+    return g_method(case.structure, tm, case.operating_point(rotor_speed), **opts)
+
+
+def _solve_cfrf(ctx, rotor_speed, options) -> Modes:
+    from ..solvers.cfrf import cfrf_modes
+
+    case = ctx.case
+    ms = cfrf_modes(case.structure, ctx.spectra(rotor_speed), case.operating_point(rotor_speed), **options)
+    return _name_flap_modes_by_whirl(ms.oscillatory(), case)
+
+
+register_method("rom", _solve_rom, uses_spectra=True,
+                description="identified spectra -> rational ROM -> ROM-augmented eigenproblem")
+register_method("pk", _solve_pk, uses_spectra=True, description="pk-method on the identified spectra")
+register_method("g", _solve_g, uses_spectra=True, description="g-method on the identified spectra")
+register_method("cfrf", _solve_cfrf, uses_spectra=True,
+                description="vector fit of the coupled FRF on the identified spectra")
+register_method("exact", _solve_exact, description="exact coupled linearisation (eigenproblem)")
+register_method("floquet", _solve_floquet, description="Floquet analysis of the periodic coupled model")
+register_method("houbolt_reed", _solve_houbolt_reed,
+                description="Houbolt-Reed derivatives with the blades' inertia on the structure")
+
+
+def _name_flap_modes_by_whirl(c: Modes, case, damping_max: float = 0.25) -> Modes:
+    """Name the lightly damped propeller modes of methods without blade states (rom, cfrf).
+
+    For flap blades these are the flap modes. The collective mode moves the hub only along
+    and about the spin axis (x, phi); a cyclic flap mode tilts and displaces it in its plane,
+    in the whirl sense of its tip-path plane (regressive: backward, progressive: forward;
+    see :mod:`whirlrom.coupling.names`). Rotations count with the tip radius (m) when axial
+    and in-plane hub motion are compared. Other blade models: unchanged.
+    """
+    from ..coupling.coupled_system import whirl_ratio
+
+    if case.propeller.blade_model != "flap":
+        return c
+    radius = case.propeller.tip_radius
+    Phi = np.asarray(case.structure.Phi, float)
+    X = Phi @ c.shapes  # hub motion of each mode (6, k)
+    scale = np.array([1.0, 1.0, 1.0, radius, radius, radius])[:, None]
+    Xs = np.abs(X) * scale
+    axial = np.linalg.norm(Xs[[0, 3]], axis=0)
+    in_plane = np.linalg.norm(Xs[[1, 2, 4, 5]], axis=0)
+    ratio = whirl_ratio(X[4], X[5], c.eigenvalues)
+    labels = list(c.labels)
+    for i, lab in enumerate(labels):
+        if lab == "propeller" and c.damping_ratio[i] < damping_max:
+            if axial[i] >= in_plane[i]:
+                labels[i] = "collective flap"
+            elif ratio[i] <= -0.05:
+                labels[i] = "regressive flap"
+            elif ratio[i] >= 0.05:
+                labels[i] = "progressive flap"
+    return c.replace_labels(labels)
