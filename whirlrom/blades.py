@@ -228,6 +228,60 @@ class BladeModel:
         """
         return 0.0
 
+    def name_modes(self, labels, eigenvalues, participation, shapes, state_names, offset: int):
+        """Names of coupled modes from their state content (default: unchanged).
+
+        The mode-namer hook of :attr:`whirlrom.coupling.CoupledSystem.mode_labels`: a blade
+        model with states of its own may rename the ``'propeller'`` modes its states dominate.
+
+        Parameters
+        ----------
+        labels : sequence of str
+            Current mode labels (k).
+        eigenvalues : ndarray, complex, shape (k,)
+            Eigenvalues of the modes, 1/s.
+        participation : ndarray, shape (n_states, k)
+            Normalised participation factors of the coupled states in each mode.
+        shapes : ndarray, complex, shape (n_states, k)
+            Coupled mode shapes (right eigenvectors) in the same state order.
+        state_names : sequence of str
+            Names of the propeller's multi-blade states, which start at row ``offset``.
+        offset : int
+            Row of the first propeller state in ``participation`` and ``shapes``.
+
+        Returns
+        -------
+        tuple of str
+            The labels (k).
+        """
+        return tuple(labels)
+
+    def name_modes_by_hub_motion(
+        self, labels, eigenvalues, hub_motion, radius: float, *, damping_max: float = 0.25
+    ) -> tuple[str, ...]:
+        """Names of modes of hub models without blade states, from the hub motion (default:
+        unchanged).
+
+        Parameters
+        ----------
+        labels : sequence of str
+            Current mode labels (k).
+        eigenvalues : ndarray, complex, shape (k,)
+            Eigenvalues of the modes, 1/s.
+        hub_motion : ndarray, complex, shape (6, k)
+            Hub motion ``(x, y, z, phi, theta, psi)`` of each mode (m, rad).
+        radius : float
+            Length that turns rotations into displacements, m (the tip radius).
+        damping_max : float
+            Modes with a damping ratio at or above it keep their name (dimensionless).
+
+        Returns
+        -------
+        tuple of str
+            The labels (k).
+        """
+        return tuple(labels)
+
 
 def _azimuth_poses(propeller, frame: BladeFrame) -> list[StripPose]:
     """Poses of an undeflected rigid blade along ``e_r``."""
