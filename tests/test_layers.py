@@ -64,7 +64,6 @@ PENDING_SPLITS: frozenset[str] = frozenset({
 PENDING_MOVES: frozenset[tuple[str, str]] = frozenset({
     # Known violations whose fix is in flight on another branch (importer, imported module).
     # The lead empties this list when the branches are merged; it must only shrink.
-    ("whirlrom.model.coupled", "whirlrom.structure"),  # the coupled CasADi model moves to coupling/
 })
 
 

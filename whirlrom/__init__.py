@@ -12,7 +12,7 @@ from . import reference
 from ._threads import limit_blas_threads
 from ._version import __version__
 from .coupling import CoupledSystem
-from .hub_model import HubStateSpace
+from .hub_model import ControlStateSpace, HubStateSpace
 from .identification import (
     Harmonic,
     HouboltReedDerivatives,
@@ -24,12 +24,20 @@ from .identification import (
 from .io import WhirlromFileError
 from .labels import HUB_DOFS, HUB_LOADS
 from .model import LinearPropeller, PropellerModel, SimulationResult, TrimResult
+from .modes import Modes
 from .propeller import FlapBlade, OperatingPoint, Propeller, RigidBlade
 from .rational import PropellerROM, fit_rom
 from .solvers import era, g_method, mac, matrix_pencil, pk_solve, pk_sweep, track_modes
 from .structure import ModalStructure, Pylon2DOF
 from .studies.case import WhirlCase
-from .studies.sweep import FlutterPoint, FlutterSweep, SweepContext, flutter_sweep
+from .studies.sweep import (
+    FlutterPoint,
+    FlutterSweep,
+    SweepContext,
+    flutter_sweep,
+    register_method,
+    registered_methods,
+)
 from .transfer_matrix import SpectrumError, TransferMatrix
 
 __all__ = [
@@ -37,6 +45,8 @@ __all__ = [
     "limit_blas_threads",
     "reference",
     "HubStateSpace",
+    "ControlStateSpace",
+    "Modes",
     "HUB_DOFS",
     "HUB_LOADS",
     "Propeller",
@@ -75,6 +85,8 @@ __all__ = [
     "FlutterSweep",
     "FlutterPoint",
     "SweepContext",
+    "register_method",
+    "registered_methods",
 ]
 
 _LAZY = {

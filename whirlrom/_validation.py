@@ -72,6 +72,8 @@ def real_array(name: str, value, *, ndim=None, shape=None, finite=True, dtype=fl
 
 def omega_array(name: str, value) -> np.ndarray:
     """Angular frequencies in rad/s: 1-D, finite, real, non-empty."""
+    if np.iscomplexobj(value):
+        raise TypeError(f"{name} must be real angular frequencies (rad/s), got complex values")
     arr = real_array(name, np.atleast_1d(value), ndim=1)
     if arr.size == 0:
         raise ValueError(f"{name} must contain at least one frequency (rad/s), got an empty array")
@@ -88,6 +90,22 @@ def frozen_array(a, dtype=float, *, copy: bool = True) -> np.ndarray:
     a = np.array(a, dtype=dtype, copy=True) if copy else np.asarray(a, dtype=dtype)
     a.setflags(write=False)
     return a
+
+
+class FrozenPickle:
+    """Mixin of frozen dataclasses with read-only arrays: pickling goes through the constructor,
+    so that an unpickled copy has read-only arrays again (plain pickling restores writeable
+    ones)."""
+
+    def __reduce__(self):
+        import dataclasses
+
+        kwargs = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
+        return (_rebuild, (type(self), kwargs))
+
+
+def _rebuild(cls, kwargs):
+    return cls(**kwargs)
 
 
 def label_tuple(name: str, value, valid: tuple[str, ...]) -> tuple[str, ...]:
