@@ -34,14 +34,16 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("structure", ("whirlrom.structure",)),
     ("coupling", ("whirlrom.coupling",)),
     ("solvers", ("whirlrom.solvers",)),
-    ("studies", ("whirlrom.studies", "whirlrom.reference", "whirlrom.config", "whirlrom.plotting")),
+    ("studies", ("whirlrom.studies", "whirlrom.reference", "whirlrom.config", "whirlrom.plotting",
+                 "whirlrom.design")),
     ("top", ("whirlrom.cli", "whirlrom")),
 )
 """The layers, low to high: base helpers; parameters (values describing a propeller and its
 aerodynamics); hub models and containers (labelled LTI models, modes, sampled spectra); the
 CasADi propeller model; identification; rational fitting; structures; coupling; solvers;
-studies with the reference case, configuration files and plots; the command line and the
-package namespace."""
+studies with the reference case, configuration files, plots and design (sensitivities, margin
+optimisation, certified regions: they run sweeps and build on every layer below); the command
+line and the package namespace."""
 
 INDEPENDENT: frozenset[tuple[str, str]] = frozenset({
     # (importer, imported): stages that sit above one another in the table but are separate

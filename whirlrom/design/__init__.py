@@ -11,11 +11,20 @@ hub_family
 sensitivity
     ``d lambda / d p`` from left and right eigenvectors of the ROM-augmented state matrix, and
     ``d lambda / d Omega`` along the constant-advance line.
+optimize
+    Stability-margin optimisation (IPOPT through CasADi) with an independent verification.
+certify
+    Certified stable regions: Lyapunov LMIs (cvxpy) on the vertices of a stiffness box.
+config
+    The ``[optimize]`` table of a TOML run file and the function the command line calls.
 """
 
 from __future__ import annotations
 
+from .certify import BoxCertificate, SampledBox, certify_box, largest_certified_box, sample_box, vertex_set
+from .config import read_optimize_table, run_optimize
 from .hub_family import HubDerivative, PerSpeedHubs, ScaledHub, hub_family, obeys_similarity
+from .optimize import MarginOptimum, Verification, optimize_margins, verify_design
 from .parameters import StructuralParameter, StructureDerivative, design_parameters, parameter
 from .sensitivity import (
     EigenSensitivity,
@@ -26,7 +35,19 @@ from .sensitivity import (
 )
 
 __all__ = [
+    "BoxCertificate",
     "EigenSensitivity",
+    "MarginOptimum",
+    "SampledBox",
+    "Verification",
+    "certify_box",
+    "largest_certified_box",
+    "optimize_margins",
+    "read_optimize_table",
+    "run_optimize",
+    "sample_box",
+    "verify_design",
+    "vertex_set",
     "HubDerivative",
     "PerSpeedHubs",
     "ScaledHub",
