@@ -266,3 +266,22 @@ def test_certify_study(tmp_path):
     assert common["lyapunov"] == "common" and all("P" not in v for v in common["vertices"])
     _recheck(common)
     assert summary["affine"]["decay_rate"] <= summary["affine"]["sampled_decay_rate"]
+
+
+def test_certificate_results_are_read_only():
+    case, hub = _oscillator()
+    box = {"stiffness[q]": (100.0, 110.0)}
+    cert = certify_box(case, box, rotor_speed=OMEGA, hub=hub, decay_rate=0.0)
+    sampled = sample_box(case, box, n=3, rotor_speed=OMEGA, hub=hub)
+    for arr in (
+        cert.P,
+        cert.vertex_decay,
+        cert.vertices.A,
+        cert.vertices.values,
+        sampled.abscissa,
+        sampled.grids[0],
+    ):
+        with pytest.raises(ValueError):
+            arr.flat[0] = 1.0
+    with pytest.raises(TypeError):
+        cert.checks["P_min_eig"] = 0.0

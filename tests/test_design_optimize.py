@@ -208,3 +208,47 @@ def test_reference_optimisation_study(tmp_path):
     # stiffness asymmetry is stabilising: the anisotropic pylon needs far less in total
     assert ani["stiffness_sum"] < iso["stiffness_sum"]
     assert data["anisotropic_sum_over_isotropic_sum"] < 0.5
+
+
+def test_minimum_damper_of_an_oscillator_matches_its_closed_form():
+    # q'' + d q' + k q = 0 (a structure that moves no hub DOF): zeta = d / (2 sqrt(k)), so the
+    # least damper with zeta >= zeta_min is d = 2 zeta_min sqrt(k)
+    from whirlrom import HubStateSpace, ModalStructure, WhirlCase
+    from whirlrom.design import ScaledHub
+
+    k, zeta_min = 400.0, 0.05
+    st = ModalStructure([[1.0]], [[1.0]], [[k]], np.zeros((6, 1)), dofs=("q",))
+    case = WhirlCase(propeller=reference.propeller(), structure=st, advance_ratio=reference.ADVANCE_RATIO)
+    hub = HubStateSpace(np.zeros((0, 0)), np.zeros((3, 0, 6)), np.zeros((6, 0)), np.zeros((3, 6, 6)))
+    res = optimize_margins(
+        case,
+        {"damping[q]": (0.1, 10.0)},
+        max_operating_speed=NOMINAL,
+        min_damping_ratio=zeta_min,
+        family=ScaledHub(hub, UPPER),
+        n_speeds=3,
+        verify=False,
+    )
+    assert res.success, res.message
+    # IPOPT's tolerances (constraint violation 1e-10): observed 2e-9 relative
+    assert res.parameters["damping[q]"] == pytest.approx(2 * zeta_min * np.sqrt(k), rel=1e-8)
+    assert res.active and all(
+        a.damping_ratio == pytest.approx(zeta_min, rel=1e-7) for a in res.active if a.mode != "static"
+    )
+
+
+def test_results_are_read_only(rigid):
+    case, ctx = rigid
+    res = optimize_margins(
+        case,
+        {"stiffness_pitch": (0.5 * K0, 10 * K0), "stiffness_yaw": "stiffness_pitch"},
+        context=ctx,
+        verify=False,
+        **{k: v for k, v in FAST.items() if k != "n_verify"},
+    )
+    with pytest.raises(ValueError):
+        res.speeds[0] = 0.0
+    with pytest.raises(TypeError):
+        res.values["stiffness_pitch"] = 1.0
+    with pytest.raises(AttributeError):
+        res.status = "optimal"

@@ -218,3 +218,11 @@ def test_bad_parameters_are_refused(rigid):
         eigenvalue_sensitivity(cs, [])
     with pytest.raises(TypeError, match="CoupledSystem"):
         eigenvalue_sensitivity(lin, ["stiffness_pitch"])
+
+
+def test_sensitivity_results_are_read_only(rigid):
+    case, ctx, op, lin, rom = rigid
+    sens = eigenvalue_sensitivity(CoupledSystem(_design(case), lin, op), ["stiffness_pitch"])
+    for arr in (sens.derivatives, sens.eigenvalues, sens.condition, sens.damping_ratio_derivatives):
+        with pytest.raises(ValueError):
+            arr.flat[0] = 0.0

@@ -34,6 +34,7 @@ import numpy as np
 from .. import _validation as v
 from .._eigen import damping_ratio
 from .._threads import blas_confined
+from ..coupling.coupled_system import CoupledSystem
 from .hub_family import HubFamily, hub_family
 from .margins import MarginProblem, _fine_minimum, _rom_flutter_speed, _screen_starts
 from .variables import DesignVariable, design_variables
@@ -438,9 +439,10 @@ def optimize_margins(
         Speeds of the constraint grid over the range (>= 2); located critical speeds are added.
     n_modes : int, optional
         Least-margin eigenvalues constrained per speed (one per complex pair, real ones each;
-        default ``2 n_dofs``: every structural eigenvalue, also when pairs have split into the
-        real roots of an aperiodic divergence). A static condition per speed adds a smooth
-        guard against divergence (see :meth:`MarginProblem.evaluate`).
+        default ``2 n_dofs``, at most the number of such eigenvalues: every structural
+        eigenvalue, also when pairs have split into the real roots of an aperiodic divergence).
+        A static condition per speed adds a smooth guard against divergence (see
+        :meth:`MarginProblem.evaluate`).
     aggregation : {'none', 'ks'}
         ``'none'``: one constraint per (speed, mode); ``'ks'``: one Kreisselmeier-Steinhauser
         constraint (conservative by at most ``ln(n) / ks_rho`` in scaled margin).
@@ -518,6 +520,12 @@ def optimize_margins(
 
     if family is None:
         family = hub_family(case, hub, context=context, reference_speed=upper)
+    if n_modes is None:
+        # every structural eigenvalue, but no more than the coupled system has (Im >= 0)
+        lam0 = np.asarray(
+            CoupledSystem(case.structure, family.at(upper), case.operating_point(upper)).eigenvalues
+        )
+        k = min(k, int(np.count_nonzero(lam0.imag >= 0)))
 
     def req_fn(speeds):
         speeds = np.asarray(speeds, float)
