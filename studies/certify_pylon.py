@@ -44,6 +44,13 @@ def main(argv=None) -> dict:
         "--samples", type=int, default=41, help="samples per axis of the dense check (default 41)"
     )
     ap.add_argument("--rtol", type=float, default=0.02, help="resolution of the decay-rate bisection")
+    ap.add_argument(
+        "--cone",
+        type=float,
+        default=None,
+        metavar="ZETA",
+        help="also certify the box's damping cone zeta >= ZETA (Chilali-Gahinet LMI region)",
+    )
     ap.add_argument("--quick", action="store_true", help="coarse bisections (smoke test)")
     args = ap.parse_args(argv)
     out = Path(args.out)
@@ -88,6 +95,20 @@ def main(argv=None) -> dict:
     common_sampled = sample_box(case, common_box, n=samples, rotor_speed=om, hub=rom)
     t_common = time.perf_counter() - t1
 
+    cone = None
+    if args.cone is not None:
+        t2 = time.perf_counter()
+        c = certify_box(
+            case, box, rotor_speed=om, hub=rom, lyapunov="affine", decay_rate=0.0, min_damping_ratio=args.cone
+        )
+        cone = {
+            "min_damping_ratio": args.cone,
+            "status": c.status,
+            "message": c.message,
+            "sampled_min_damping": sampled.damping_ratio,
+            "seconds": time.perf_counter() - t2,
+        }
+
     def area(b):
         return (b["pitch_frequency_hz"][1] - b["pitch_frequency_hz"][0]) * (
             b["yaw_frequency_hz"][1] - b["yaw_frequency_hz"][0]
@@ -122,6 +143,7 @@ def main(argv=None) -> dict:
             "sampled_decay_rate": common_sampled.decay_rate,
             "seconds": t_common,
         },
+        "cone": cone,
         "timings_s": {"total": time.perf_counter() - t0},
     }
     write_json(out / "summary.json", summary)
