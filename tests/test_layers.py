@@ -25,6 +25,7 @@ PACKAGE_DIR = Path(whirlrom.__file__).resolve().parent
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     # lowest first; a module is in the layer of its longest matching prefix
     ("base", ("whirlrom._validation", "whirlrom._eigen", "whirlrom._threads", "whirlrom._version",
+              "whirlrom._interrupts",
               "whirlrom.warnings", "whirlrom.labels", "whirlrom.io")),
     ("parameters", ("whirlrom.propeller", "whirlrom.aero", "whirlrom.blades")),
     ("hub models", ("whirlrom.hub_model", "whirlrom.modes", "whirlrom.transfer_matrix")),

@@ -74,6 +74,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .. import _interrupts
 from .. import _validation as v
 from ..labels import HUB_DOFS, HUB_LOADS, entry_scales, vanishes_by_symmetry  # the last two: re-exported
 from ..warnings import IdentificationWarning
@@ -475,6 +476,19 @@ def _single_dof_motion(j: int, expr_of_t):
 
 
 def _simulate(model, op, motion, t, *, rtol, atol, x0=None, label=""):
+    """:func:`_run_simulation`; an interrupt stays a KeyboardInterrupt (CasADi reports a SIGINT
+    inside CVODES as a failed integration, see :mod:`whirlrom._interrupts`)."""
+    with _interrupts.recording():
+        try:
+            res = _run_simulation(model, op, motion, t, rtol=rtol, atol=atol, x0=x0, label=label)
+        except Exception:
+            _interrupts.raise_if_interrupted()
+            raise
+        _interrupts.raise_if_interrupted()
+    return res
+
+
+def _run_simulation(model, op, motion, t, *, rtol, atol, x0=None, label=""):
     """``model.simulate`` with failures turned into errors that name the run."""
     span = float(t[-1] - t[0])
     max_steps = int(max(100_000, 200 * t.size, 20_000 * span))

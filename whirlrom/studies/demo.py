@@ -3,17 +3,23 @@
 Exact and pulse-identified hub spectra, harmonic reference samples, Houbolt-Reed derivatives,
 ROM fits, and rotor-speed sweeps for rigid and flap blades with every method; figures, HDF5
 files and ``summary.json`` in the output folder. A stage that fails is reported in the
-summary and the others still run.
+summary and the others still run. An interrupt (Ctrl-C) stops the demo: ``summary.json`` then
+says ``"complete": false, "interrupted": true`` and names the stage, and the KeyboardInterrupt
+is raised again. Every file is written whole (atomically) or not at all.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
+import os
 import time
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from .. import _interrupts
 
 __all__ = ["run_demo", "DemoResult", "DEMO_METHODS"]
 
@@ -40,6 +46,7 @@ class DemoResult:
     files: list = field(default_factory=list)
 
     def summary_text(self) -> str:
+        """The summary as text (``summary.txt``): errors against exact, flutter points, timings."""
         lines = ["whirlrom demo: reference case (3 blades, 8 strips, 23 Hz, 100 m/s, pitch/yaw pylon)"]
         for blade, s in self.summary.get("spectra", {}).items():
             errs = ", ".join(f"{k} {v:.1e}" for k, v in s.get("errors_vs_exact", {}).items())
@@ -59,6 +66,9 @@ class DemoResult:
                     )
         for k, msg in self.summary.get("errors", {}).items():
             lines.append(f"  stage {k} failed: {msg}")
+        if self.summary.get("interrupted"):
+            lines.append(f"  INTERRUPTED during stage {self.summary.get('interrupted_stage')}: the results "
+                         "are incomplete")
         t = self.summary.get("timings_s", {})
         lines.append(
             f"  total {t.get('total', 0.0):.1f} s; stages: "
@@ -80,6 +90,19 @@ def _flutter_entry(sweep) -> dict | None:
     }
 
 
+def _save_figure(fig, path: Path) -> None:
+    # whole file or none: a temporary file renamed over the destination
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        fig.savefig(tmp, dpi=120, format=path.suffix[1:])
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+@_interrupts.recording()
 def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_METHODS) -> DemoResult:
     """Run the reference case end to end and write the results to ``out_dir``.
 
@@ -93,6 +116,15 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
         Progress bars and stage messages on stderr.
     methods : sequence of str
         Sweep methods.
+
+    Returns
+    -------
+    DemoResult
+
+    Raises
+    ------
+    KeyboardInterrupt
+        After writing the summary of an interrupted run (``complete`` false).
     """
     import matplotlib
 
@@ -105,7 +137,8 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
     out.mkdir(parents=True, exist_ok=True)
     res = DemoResult(out_dir=out)
     summary = res.summary
-    summary.update({"case": "reference (DESIGN.md section 3)", "spectra": {}, "flutter": {}, "errors": {}})
+    summary.update({"case": "reference (DESIGN.md section 3)", "complete": False, "interrupted": False,
+                    "spectra": {}, "flutter": {}, "errors": {}})
     timings: dict[str, float] = {}
     summary["timings_s"] = timings
     t_start = time.perf_counter()
@@ -114,9 +147,13 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
 
     def write_summary():
         timings["total"] = time.perf_counter() - t_start
-        tmp = out / ".summary.json.tmp"
-        tmp.write_text(json.dumps(summary, indent=2, default=str))
-        tmp.replace(out / "summary.json")
+        for name, text in (("summary.json", json.dumps(summary, indent=2, default=str)),
+                           ("summary.txt", res.summary_text() + "\n")):
+            tmp = out / f".{name}.tmp"
+            tmp.write_text(text)
+            tmp.replace(out / name)
+
+    write_summary()  # a run that is killed leaves "complete": false
 
     for kind, blade in bar:
         bar.set_postfix_str(f"{kind} {blade}")
@@ -138,7 +175,7 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
                     res.files.append(path)
                     entry["rom_states"] = sc.rom.n_states
                 fig_path = out / f"spectra_{blade}.png"
-                sc.figure.savefig(fig_path, dpi=120)
+                _save_figure(sc.figure, fig_path)
                 res.files.append(fig_path)
                 summary["spectra"][blade] = entry
             else:
@@ -157,15 +194,33 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
                 summary.setdefault("sweep_timings_s", {})[blade] = cmp_.timings
                 if cmp_.figure is not None:
                     fig_path = out / f"sweep_{blade}.png"
-                    cmp_.figure.savefig(fig_path, dpi=120)
+                    _save_figure(cmp_.figure, fig_path)
                     res.files.append(fig_path)
+        except KeyboardInterrupt:
+            _stop(summary, f"{kind} {blade}", timings, t0, write_summary, bar)
+            raise
         except Exception as exc:  # noqa: BLE001 - report and continue with the next stage
+            if _interrupts.interrupted():  # a SIGINT that compiled code turned into an error
+                _stop(summary, f"{kind} {blade}", timings, t0, write_summary, bar)
+                raise KeyboardInterrupt from exc
             log.error("demo stage %s %s failed:\n%s", kind, blade, traceback.format_exc())
             summary["errors"][f"{kind} {blade}"] = f"{type(exc).__name__}: {exc}"
         timings[f"{kind} {blade}"] = time.perf_counter() - t0
         write_summary()
+        if _interrupts.interrupted():  # a SIGINT that compiled code swallowed
+            _stop(summary, f"{kind} {blade}", timings, t0, write_summary, bar)
+            raise KeyboardInterrupt
     bar.close()
+    summary["complete"] = True
     write_summary()
-    (out / "summary.txt").write_text(res.summary_text() + "\n")
     res.files += [out / "summary.json", out / "summary.txt"]
     return res
+
+
+def _stop(summary, stage, timings, t0, write_summary, bar) -> None:
+    """Record an interrupt in the summary and write it (the caller re-raises)."""
+    summary["interrupted"] = True
+    summary["interrupted_stage"] = stage
+    timings[stage] = time.perf_counter() - t0
+    bar.close()
+    write_summary()

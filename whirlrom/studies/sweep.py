@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .. import _eigen
+from .. import _eigen, _interrupts
 from .. import _validation as v
 from .._threads import blas_confined
 from ..modes import Modes
@@ -455,6 +455,7 @@ def _assign(ref, ref_shapes, ref_labels, c: Modes) -> np.ndarray:
 
 
 @blas_confined
+@_interrupts.recording()
 def flutter_sweep(
     case: WhirlCase,
     method: str = "rom",
@@ -530,9 +531,11 @@ def flutter_sweep(
         try:
             candidates.append(solve_point(ctx, method, om, options))
         except Exception as exc:  # noqa: BLE001 - a failing point must not lose the sweep
+            _interrupts.raise_if_interrupted()  # a SIGINT that compiled code turned into an error
             log.warning("%s at %.4g rad/s failed: %s", method, om, exc)
             failures.append((float(om), f"{type(exc).__name__}: {exc}"))
             candidates.append(None)
+        _interrupts.raise_if_interrupted()
     ok = [i for i, c in enumerate(candidates) if c is not None]
     if not ok:
         raise SweepPointError(f"every point of the {method} sweep failed; first error: {failures[0][1]}")
@@ -596,6 +599,7 @@ def flutter_sweep(
                         )
                     )
                 except Exception as exc:  # noqa: BLE001 - keep the sweep, report the failure
+                    _interrupts.raise_if_interrupted()
                     log.warning(
                         "flutter point of %s (%s) between %.4g and %.4g rad/s not found: %s",
                         labels[j],
