@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _interrupts
-from .output import UsageError, check_output, check_output_dir, note, progress_wanted, save_figure
+from .output import OutputSet, UsageError, check_output, check_output_dir, note, progress_wanted, save_figure
 
 __all__ = ["usage", "demo", "identify", "plot_spectra", "fit", "sweep", "sweep_outputs"]
 
@@ -361,17 +361,19 @@ def sweep(args) -> int:
         note("sweep", f"method {m} ...", quiet=quiet)
         results[m] = flutter_sweep(case, m, context=ctx, progress=progress_wanted(quiet), find_flutter=find,
                                    flutter_rtol=rtol)
-    # all results are written together at the end: an interrupted sweep leaves no file
+    # all results are published together at the end: an interrupted sweep leaves no file
     _interrupts.raise_if_interrupted()
-    for m, sw in results.items():
-        sw.save(outputs[m])
-    if figure is not None:
-        import matplotlib
+    with OutputSet() as files:
+        for m, sw in results.items():
+            sw.save(files.path(outputs[m]))
+        if figure is not None:
+            import matplotlib
 
-        matplotlib.use("Agg")
-        from ..plotting import plot_sweep
+            matplotlib.use("Agg")
+            from ..plotting import plot_sweep
 
-        save_figure(plot_sweep(list(results.values()), title=case.name), figure, dpi=150)
+            save_figure(plot_sweep(list(results.values()), title=case.name), files.path(figure), dpi=150)
+        _interrupts.raise_if_interrupted()
     for m, sw in results.items():
         p = sw.onset
         if p is None:

@@ -13,7 +13,7 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["UsageError", "check_output", "check_output_dir", "figure_formats", "save_figure",
+__all__ = ["UsageError", "OutputSet", "check_output", "check_output_dir", "figure_formats", "save_figure",
            "progress_wanted", "note"]
 
 
@@ -141,6 +141,48 @@ def save_figure(fig, path, **savefig_kw) -> None:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+class OutputSet:
+    """The files of one command, published together: each is written to a hidden temporary
+    file beside its destination, and only when the block completes are they all renamed into
+    place; if it fails or is interrupted, the temporary files are removed and no destination
+    is touched.
+
+    Examples
+    --------
+    >>> with OutputSet() as outputs:  # doctest: +SKIP
+    ...     sweep.save(outputs.path("out.h5"))
+    ...     save_figure(fig, outputs.path("out.png"))
+    """
+
+    def __init__(self):
+        self._pending: list[tuple[Path, Path]] = []
+
+    def path(self, destination) -> Path:
+        """The temporary path to write ``destination`` to (same directory and extension).
+
+        Parameters
+        ----------
+        destination : str or os.PathLike
+            Final path of the file.
+        """
+        dest = Path(destination)
+        tmp = dest.with_name(f".{dest.stem}.{os.getpid()}.{len(self._pending)}.tmp{dest.suffix}")
+        self._pending.append((tmp, dest))
+        return tmp
+
+    def __enter__(self) -> OutputSet:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            for tmp, dest in self._pending:
+                os.replace(tmp, dest)
+            return
+        for tmp, _ in self._pending:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
 
 
 def progress_wanted(quiet: bool) -> bool:

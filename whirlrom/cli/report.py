@@ -37,7 +37,7 @@ def _transfer_matrix(path) -> list[str]:
 
     tm = TransferMatrix.load(path)
     prov = tm.provenance
-    lo, hi = tm.band
+    lo, hi = (w / (2 * math.pi) for w in tm.band)
     out = [
         f"spectra:   H[{tm.n_freq}, {tm.n_outputs}, {tm.n_inputs}], outputs {', '.join(tm.outputs)}, "
         f"inputs {', '.join(tm.inputs)}",

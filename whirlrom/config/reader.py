@@ -163,9 +163,10 @@ class _Builder:
         return self.sections.get(path)
 
     @contextlib.contextmanager
-    def building(self, table: str, aliases: dict[str, str] | None = None):
+    def building(self, table: str, aliases: dict[str, str] | None = None, via_file: str | None = None):
         """Constructor errors (ValueError/TypeError naming a parameter) as ConfigErrors at the
-        key of ``table`` they name (``aliases``: constructor name -> key)."""
+        key of ``table`` they name (``aliases``: constructor name -> key); ``via_file``: the
+        values came from this file of the table's ``file`` key."""
         try:
             yield
         except ConfigError:
@@ -183,9 +184,14 @@ class _Builder:
                 if m and m.start() < best:
                     best, hit = m.start(), key
             base = tuple(table.split(".")) if table else ()
+            is_type = isinstance(exc, TypeError)
+            if via_file is not None:
+                what = f"array {hit!r} of {via_file!r}" if hit else repr(via_file)
+                raise self.src.error(base + ("file",), f"{what}: {msg}", is_type=is_type,
+                                     table_path=table) from None
             path = base + ((hit,) if hit else ())
-            raise self.src.error(path, msg, is_type=isinstance(exc, TypeError), table_path=table,
-                                 name_key=hit is not None and best != 0) from None
+            raise self.src.error(path, msg, is_type=is_type, table_path=table,
+                                 name_key=hit is not None and not msg.startswith(hit)) from None
 
     # ---- propeller -----------------------------------------------------------------------
     def blade(self):
@@ -278,9 +284,7 @@ class _Builder:
         dofs = arrays.get("dofs")
         aliases = {"M": "mass", "K": "stiffness", "D": "damping", "Phi_hub": "hub_shapes", "gyro": "gyro",
                    "dofs": "dofs"}
-        if "file" in sec:
-            aliases = {k: "file" for k in aliases}
-        with self.building("structure", aliases):
+        with self.building("structure", aliases, via_file=sec.get("file")):
             gyro = arrays.get("gyro")
             return ModalStructure(np.asarray(arrays["mass"], float), np.asarray(D, float),
                                   np.asarray(arrays["stiffness"], float),
