@@ -32,6 +32,7 @@ from .rational import PropellerROM, fit_rom
 from .solvers import era, g_method, mac, matrix_pencil, pk_solve, pk_sweep, track_modes
 from .structure import ModalStructure, Pylon2DOF
 from .studies.case import WhirlCase
+from .studies.maps import StabilityMap, stability_map
 from .studies.sweep import FlutterPoint, FlutterSweep, SweepContext, flutter_sweep
 from .transfer_matrix import SpectrumError, TransferMatrix
 
@@ -77,6 +78,8 @@ __all__ = [
     "FlutterSweep",
     "FlutterPoint",
     "SweepContext",
+    "stability_map",
+    "StabilityMap",
 ]
 
 _LAZY = {

@@ -214,5 +214,6 @@ def case(
         band_hz=BAND_HZ,
         n_frequencies=N_FREQUENCIES,
         fit_options={"tol": 1e-5},
+        nominal_rotor_speed=ROTOR_SPEED,
         name=f"reference {blade}, {aero}" + (f", {incidence_deg:g} deg" if incidence_deg else ""),
     )

@@ -48,6 +48,10 @@ class WhirlCase:
     fit_options : dict
         Keyword arguments of :func:`whirlrom.fit_rom` (stored as sorted item pairs).
     name : str
+    nominal_rotor_speed : float, optional
+        Design rotor speed, rad/s (> 0): the flight condition of studies at one operating
+        point (e.g. stability maps over structural parameters), on the constant-advance-ratio
+        line (:meth:`nominal_operating_point`). None: the case has no nominal point.
     """
 
     propeller: Propeller
@@ -62,6 +66,7 @@ class WhirlCase:
     identified_dofs: tuple[str, ...] | None = None
     fit_options: tuple = field(default=())
     name: str = ""
+    nominal_rotor_speed: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.propeller, Propeller):
@@ -82,6 +87,9 @@ class WhirlCase:
             object.__setattr__(self, "fit_options", tuple(sorted(self.fit_options.items())))
         if self.identified_dofs is not None:
             object.__setattr__(self, "identified_dofs", tuple(self.identified_dofs))
+        if self.nominal_rotor_speed is not None:
+            object.__setattr__(self, "nominal_rotor_speed", v.real_scalar(
+                "nominal_rotor_speed", self.nominal_rotor_speed, low=0.0, low_open=True))
 
     def operating_point(self, rotor_speed: float) -> OperatingPoint:
         """Point of the constant-advance-ratio line at ``rotor_speed`` (rad/s)."""
@@ -89,6 +97,15 @@ class WhirlCase:
         return OperatingPoint(
             airspeed=self.advance_ratio * om * self.propeller.tip_radius, rotor_speed=om, density=self.density
         )
+
+    def nominal_operating_point(self) -> OperatingPoint:
+        """The operating point at :attr:`nominal_rotor_speed` (ValueError if the case has none)."""
+        if self.nominal_rotor_speed is None:
+            raise ValueError(
+                f"case {self.name or '(unnamed)'} has no nominal_rotor_speed; set it with "
+                "case.replace(nominal_rotor_speed=...) (rad/s) or give the rotor speed explicitly"
+            )
+        return self.operating_point(self.nominal_rotor_speed)
 
     def airspeed(self, rotor_speed):
         """Airspeed on the sweep line ``V = J Omega R``, m/s (vectorised).
