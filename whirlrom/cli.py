@@ -4,6 +4,7 @@
 ``whirlrom identify``      pulse- or harmonic-identified hub spectra -> .h5
 ``whirlrom plot-spectra``  amplitude/phase figure of one or more spectrum files
 ``whirlrom fit``           ROM of a spectrum file -> .h5, with a fit report
+``whirlrom map``           stability map of a TOML definition ([map] table) -> .h5 [and figure]
 """
 
 from __future__ import annotations
@@ -102,6 +103,12 @@ def _fit(args) -> int:
     return 0
 
 
+def _map(args) -> int:
+    from .studies.maps.cli import run_map
+
+    return run_map(args.config, args.output, plot=args.plot, progress=not args.no_progress)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="whirlrom", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -158,6 +165,13 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument("--tol", type=float, default=1e-4, help="target per-entry relative error")
     fit.add_argument("--polynomial-order", type=int, default=2, choices=(0, 1, 2))
     fit.set_defaults(func=_fit)
+
+    smap = sub.add_parser("map", help="stability map of a TOML definition with a [map] table")
+    smap.add_argument("config", help="TOML file: reference case, [model], [operating_point], [map]")
+    smap.add_argument("-o", "--output", default="map.h5", help="map file (default: map.h5)")
+    smap.add_argument("--plot", default=None, help="also draw the map into this figure file")
+    smap.add_argument("--no-progress", action="store_true", help="no progress bars")
+    smap.set_defaults(func=_map)
     return parser
 
 

@@ -396,7 +396,7 @@ def trace_boundary(x, y, damping, hx, vy) -> list[np.ndarray]:
     return out
 
 
-def unstable_polygons(x, y, damping, hx, vy) -> list[np.ndarray]:
+def unstable_polygons(x, y, damping, hx, vy, *, cells: bool = False) -> list:
     """The unstable part of every grid cell as polygons through the crossings.
 
     Parameters
@@ -412,6 +412,8 @@ def unstable_polygons(x, y, damping, hx, vy) -> list[np.ndarray]:
         interpolation of the damping).
     vy : ndarray, shape (ny - 1, nx)
         y of the crossing on each column edge.
+    cells : bool
+        Return ``(i, j, polygon)`` triples, ``(i, j)`` the cell's lower-left node.
 
     Returns
     -------
@@ -423,23 +425,24 @@ def unstable_polygons(x, y, damping, hx, vy) -> list[np.ndarray]:
     out = []
     for cj, us, edges, centre in _cells(x, y, damping, hx, vy):
         corners = [(x[ii], y[jj]) for ii, jj in cj]
+        polys = []
         if all(us):
-            out.append(np.array(corners))
+            polys.append(np.array(corners))
+        elif not any(us):
             continue
-        if not any(us):
-            continue
-        if centre is False:  # saddle with the unstable corners apart: one triangle each
+        elif centre is False:  # saddle with the unstable corners apart: one triangle each
             for k in range(4):
                 if us[k]:
-                    out.append(np.array([edges[(k - 1) % 4][0], corners[k], edges[k][0]]))
-            continue
-        ring = []
-        for k in range(4):
-            if us[k]:
-                ring.append(corners[k])
-            if edges[k] is not None:
-                ring.append(edges[k][0])
-        out.append(np.array(ring))
+                    polys.append(np.array([edges[(k - 1) % 4][0], corners[k], edges[k][0]]))
+        else:
+            ring = []
+            for k in range(4):
+                if us[k]:
+                    ring.append(corners[k])
+                if edges[k] is not None:
+                    ring.append(edges[k][0])
+            polys.append(np.array(ring))
+        out.extend((cj[0][0], cj[0][1], p) if cells else p for p in polys)
     return out
 
 

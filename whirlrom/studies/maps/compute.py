@@ -275,8 +275,15 @@ def stability_map(
         damping=damping, frequency_hz=freq, eigenvalue=lam, mode=np.asarray(mode, dtype=str),
         crossings=tuple(crossings), boundary=tuple(boundary), fixed=fixed_all,
         design_point=(design_value(case, x_name), design_value(case, y_name)),
-        damping_method=damping_method, rtol=rtol, failures=tuple(failures), timings=timings,
+        damping_method=damping_method, rtol=rtol, options=_effective_options(case, method, opts),
+        failures=tuple(failures), timings=timings,
     )
+
+
+def _effective_options(case, method: str, opts: dict) -> dict:
+    if method == "houbolt_reed":
+        return {"theodorsen": opts.get("theodorsen", case.aero == "wagner")}
+    return dict(opts)
 
 
 def _grid_tasks(spec: MapSpec, specs, xs, ys) -> list[GridTask]:

@@ -39,6 +39,7 @@ __all__ = [
     "map_parameters",
     "check_parameters",
     "design_value",
+    "describe",
     "structure_at",
     "operating_point_at",
     "on_sweep_line",
@@ -208,6 +209,24 @@ def check_parameters(case, names) -> dict[str, MapParameter]:
                 )
             owner[dof] = name
     return out
+
+
+def describe(name: str) -> str:
+    """Axis-label text of a parameter name (e.g. ``'uncoupled pitch frequency'``).
+
+    Parameters
+    ----------
+    name : str
+        A parameter name of :func:`map_parameters` (any structure type).
+    """
+    for table in (_PYLON, _OPERATING):
+        if name in table:
+            return table[name].description
+    m = _MODAL_ENTRY.match(name)
+    if m:
+        kind, dof = m.groups()
+        return f"uncoupled frequency of {dof}" if kind == "frequency_hz" else f"{kind} of {dof}"
+    return name.replace("_", " ")
 
 
 def _total_mass(structure, propeller) -> np.ndarray:

@@ -101,6 +101,8 @@ class StabilityMap:
         the crossings are Floquet's).
     rtol : float
         Relative tolerance of the crossing coordinates.
+    options : Mapping
+        Method options in effect (e.g. ``{'theodorsen': True}`` for ``houbolt_reed``).
     failures : tuple of (float, float, str)
         ``(x, y, reason)`` of failed points and crossings.
     timings : Mapping of str -> float
@@ -125,6 +127,7 @@ class StabilityMap:
     design_point: tuple = (math.nan, math.nan)
     damping_method: str = ""
     rtol: float = 1e-8
+    options: dict = field(default_factory=dict)
     failures: tuple = ()
     timings: dict = field(default_factory=dict)
 
@@ -152,6 +155,7 @@ class StabilityMap:
         set_(self, "design_point", tuple(float(c) for c in self.design_point))
         set_(self, "failures", tuple((float(a), float(b), str(c)) for a, b, c in self.failures))
         set_(self, "timings", FrozenDict(self.timings))
+        set_(self, "options", FrozenDict(self.options))
         set_(self, "damping_method", self.damping_method or self.method)
 
     # ---- derived -------------------------------------------------------------------------
@@ -195,11 +199,17 @@ class StabilityMap:
                 vy[c.segment, c.line] = c.y
         return hx, vy
 
-    def unstable_polygons(self) -> list[np.ndarray]:
+    def unstable_polygons(self, cells: bool = False) -> list:
         """The unstable region as polygons ``(k, 2)`` in ``(x, y)``, bounded by the crossings
-        (see :func:`whirlrom.studies.maps.boundary.unstable_polygons`)."""
+        (see :func:`whirlrom.studies.maps.boundary.unstable_polygons`).
+
+        Parameters
+        ----------
+        cells : bool
+            Return ``(i, j, polygon)`` with the grid cell ``(i, j)`` (lower-left node).
+        """
         hx, vy = self._edge_crossings()
-        return unstable_polygons(self.x, self.y, self.damping, hx, vy)
+        return unstable_polygons(self.x, self.y, self.damping, hx, vy, cells=cells)
 
     @property
     def unstable_area(self) -> float:
@@ -293,6 +303,7 @@ class StabilityMap:
             wio.write_json_attr(f, "fixed", dict(self.fixed))
             wio.write_json_attr(f, "design_point", list(self.design_point))
             wio.write_json_attr(f, "rtol", self.rtol)
+            wio.write_json_attr(f, "options", dict(self.options))
             wio.write_json_attr(f, "failures", [list(x) for x in self.failures])
             wio.write_json_attr(f, "timings", dict(self.timings))
             wio.write_json_attr(f, "grid_shape", [ny, nx])
@@ -356,6 +367,7 @@ class StabilityMap:
                     fixed=dict(wio.read_json_attr(f, "fixed")),
                     design_point=tuple(wio.read_json_attr(f, "design_point")),
                     rtol=float(wio.read_json_attr(f, "rtol")),
+                    options=dict(wio.read_json_attr(f, "options")),
                     failures=tuple(tuple(x) for x in wio.read_json_attr(f, "failures")),
                     timings=dict(wio.read_json_attr(f, "timings")),
                     **attrs,
