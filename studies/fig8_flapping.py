@@ -5,7 +5,7 @@ pitch and yaw inertia is 40 kg m^2 in every case).
 
 Writes fig8_flapping.png, one .h5 file per map and fig8_flapping.json.
 
-Run: python studies/fig8_flapping.py [--out DIR] [--n 25] [--method rom] [--check-exact]
+Run: python studies/fig8_flapping.py [--out DIR] [--n 25] [--method rom] [--check-exact] [--flap-hz 15,30,60]
 """
 
 from __future__ import annotations

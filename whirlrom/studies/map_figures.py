@@ -499,7 +499,8 @@ def map_script(study: str, argv=None, doc: str | None = None) -> dict:
 
     Options: ``--out DIR`` (default ``study-output``), ``--n N`` (grid points per axis),
     ``--methods a,b`` (``methods`` and ``stiffness`` studies), ``--method M`` (``thrust``,
-    ``flapping``), ``--check-exact`` (``thrust``, ``flapping``), ``--no-progress``.
+    ``flapping``), ``--check-exact`` (``thrust``, ``flapping``), ``--flap-hz 15,30,60``
+    (``flapping``), ``--no-progress``.
 
     Parameters
     ----------
@@ -530,6 +531,8 @@ def map_script(study: str, argv=None, doc: str | None = None) -> dict:
     else:
         parser.add_argument("--method", default="rom", help="map method (rom: the TM method)")
         parser.add_argument("--check-exact", action="store_true", help="also the exact maps, for comparison")
+    if study == "flapping":
+        parser.add_argument("--flap-hz", default="15,30,60", help="comma-separated flap frequencies, Hz")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
     args = parser.parse_args(argv)
     if args.n < 1:
@@ -544,7 +547,8 @@ def map_script(study: str, argv=None, doc: str | None = None) -> dict:
         elif study == "thrust":
             res = thrust_study(args.n, method=args.method, check_exact=args.check_exact, progress=prog)
         elif study == "flapping":
-            res = flapping_study(args.n, method=args.method, check_exact=args.check_exact, progress=prog)
+            res = flapping_study(args.n, flap_hz=tuple(float(f) for f in _split(args.flap_hz)),
+                                 method=args.method, check_exact=args.check_exact, progress=prog)
         else:
             res = stiffness_study(args.n, args.n, methods=_split(args.methods), progress=prog)
     fig_path = out / f"{res.name}.png"
