@@ -328,7 +328,8 @@ def read_map_table(data: dict) -> dict:
         raise ValueError(f"[map].method must be one of {list(_MAP_METHODS)}, got {method!r}")
     for key in ("x", "y"):
         if key not in d:
-            raise ValueError(f"[map]: missing axis {key} = {{ name = ..., start = ..., stop = ..., num = ... }}")
+            raise ValueError(
+                f"[map]: missing axis {key} = {{ name = ..., start = ..., stop = ..., num = ... }}")
     x, y = _map_axis(d["x"], "[map].x"), _map_axis(d["y"], "[map].y")
     if x.name == y.name:
         raise ValueError(f"[map]: x and y are both {x.name!r}")

@@ -89,8 +89,9 @@ def _axis_label(m: StabilityMap, axis: str) -> str:
     return f"{desc} {sym} ({units})".replace("  ", " ")
 
 
-def plot_stability_map(maps, *, ax=None, labels=None, shade: str | bool = "first", ticks: str | bool = "first",
-                       title: str | None = None, design_label: str = "design point", styles=None):
+def plot_stability_map(maps, *, ax=None, labels=None, shade: str | bool = "first",
+                       ticks: str | bool = "first", title: str | None = None,
+                       design_label: str = "design point", styles=None):
     """Draw stability boundaries of one or more maps over the same axes.
 
     Parameters
@@ -422,7 +423,7 @@ def flapping_study(n: int = 25, *, flap_hz=(15.0, 30.0, 60.0), method: str = "ro
     if diffs:
         numbers["crossing_rel_diff_vs_exact"] = diffs
     keys = list(maps)
-    styles = [dict(color=c, lw=lw, ls="-") for c, lw in zip(("k", "C0", "C1", "C3", "C2"), (2.2, 1.6, 1.6, 1.6, 1.6))]
+    styles = [dict(color=c, lw=2.2 if c == "k" else 1.6, ls="-") for c in ("k", "C0", "C1", "C3", "C2")]
     styles = styles[: len(keys)]
     labels = [f"{method_label(maps[k])}, {k} blades" if k == "rigid" else f"{method_label(maps[k])}, {k}"
               for k in keys]
@@ -470,8 +471,8 @@ def stiffness_study(n_stiffness: int = 21, n_speeds: int = 21, *, methods=("exac
     styles = [_style(m) for m in maps.values()]
     styles[0].update(ls="-", lw=2.0, marker=None)
     fig = plot_stability_map(list(maps.values()), styles=styles,
-                             title=f"flutter boundary at constant advance ratio J = {case.advance_ratio:.4f}, "
-                                   f"{blade} blades")
+                             title=f"flutter boundary at constant advance ratio "
+                                   f"J = {case.advance_ratio:.4f}, {blade} blades")
     ax = fig.axes[0]
     top = ax.secondary_xaxis(
         "top", functions=(lambda k: np.sqrt(np.maximum(k, 0) / ref.PYLON_INERTIA) / (2 * np.pi),
@@ -526,7 +527,8 @@ def map_script(study: str, argv=None, doc: str | None = None) -> dict:
     parser.add_argument("--out", default="study-output", help="output folder")
     parser.add_argument("--n", type=int, default=defaults[study], help="grid points per axis")
     if study in ("methods", "stiffness"):
-        default = "rom,floquet,houbolt_reed,houbolt_reed-qs" if study == "methods" else "exact,houbolt_reed,rom"
+        default = ("rom,floquet,houbolt_reed,houbolt_reed-qs" if study == "methods"
+                   else "exact,houbolt_reed,rom")
         parser.add_argument("--methods", default=default, help="comma-separated methods")
     else:
         parser.add_argument("--method", default="rom", help="map method (rom: the TM method)")

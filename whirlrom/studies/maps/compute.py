@@ -239,6 +239,7 @@ def stability_map(
         segments = grid_segments(xs, ys, damping)
         guess, widen = None, 0.0
 
+    n_grid = ev.evaluations
     t0 = time.perf_counter()
     roots = _crossings(spec, ev, segments, rtol, guess, widen, progress)
     timings["crossings"] = time.perf_counter() - t0
@@ -277,6 +278,7 @@ def stability_map(
         design_point=(design_value(case, x_name), design_value(case, y_name)),
         damping_method=damping_method, rtol=rtol, options=_effective_options(case, method, opts),
         failures=tuple(failures), timings=timings,
+        evaluations={"grid": n_grid, "crossings": ev.evaluations - n_grid},
     )
 
 

@@ -224,6 +224,7 @@ class MapEvaluator:
         self.structural_names = tuple(k for k in names if self.parameters[k].kind != OPERATING)
         self.options = dict(self.spec.options)
         self.timings: dict[str, float] = {}
+        self.evaluations = 0  # points solved (for cost reports)
 
     # ---- models ----------------------------------------------------------------------
     def operating_point(self, values: Mapping[str, float]):
@@ -342,6 +343,7 @@ class MapEvaluator:
             ``(x, y)`` of each point, in the axis parameters' units.
         """
         xy = np.asarray(xy, float).reshape(-1, 2)
+        self.evaluations += len(xy)
         out = PointValues.empty(len(xy))
         values = [self.spec.values_at(x, y) for x, y in xy]
         op_names = [k for k in values[0] if self.parameters[k].kind == OPERATING] if values else []

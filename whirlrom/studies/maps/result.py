@@ -107,6 +107,9 @@ class StabilityMap:
         ``(x, y, reason)`` of failed points and crossings.
     timings : Mapping of str -> float
         Seconds per stage.
+    evaluations : Mapping of str -> int
+        Points solved by the map's method: ``'grid'`` (nodes) and ``'crossings'`` (root
+        finding, including the bracket search of ``floquet``).
     """
 
     method: str
@@ -130,6 +133,7 @@ class StabilityMap:
     options: dict = field(default_factory=dict)
     failures: tuple = ()
     timings: dict = field(default_factory=dict)
+    evaluations: dict = field(default_factory=dict)
 
     def __post_init__(self):
         x = v.frozen_array(self.x)
@@ -156,6 +160,7 @@ class StabilityMap:
         set_(self, "failures", tuple((float(a), float(b), str(c)) for a, b, c in self.failures))
         set_(self, "timings", FrozenDict(self.timings))
         set_(self, "options", FrozenDict(self.options))
+        set_(self, "evaluations", FrozenDict({k: int(n) for k, n in self.evaluations.items()}))
         set_(self, "damping_method", self.damping_method or self.method)
 
     # ---- derived -------------------------------------------------------------------------
@@ -306,6 +311,7 @@ class StabilityMap:
             wio.write_json_attr(f, "options", dict(self.options))
             wio.write_json_attr(f, "failures", [list(x) for x in self.failures])
             wio.write_json_attr(f, "timings", dict(self.timings))
+            wio.write_json_attr(f, "evaluations", dict(self.evaluations))
             wio.write_json_attr(f, "grid_shape", [ny, nx])
 
     @classmethod
@@ -370,6 +376,7 @@ class StabilityMap:
                     options=dict(wio.read_json_attr(f, "options")),
                     failures=tuple(tuple(x) for x in wio.read_json_attr(f, "failures")),
                     timings=dict(wio.read_json_attr(f, "timings")),
+                    evaluations=dict(wio.read_json_attr(f, "evaluations")),
                     **attrs,
                 )
             except (TypeError, ValueError) as exc:
