@@ -380,9 +380,12 @@ def test_root_finder_on_smooth_and_jumping_functions():
 # results, files, tasks
 # ---------------------------------------------------------------------------------------------
 def test_result_arrays_are_read_only(exact_map):
-    for arr in (exact_map.damping, exact_map.x, exact_map.mode, exact_map.eigenvalue, exact_map.boundary[0]):
-        with pytest.raises(ValueError):
-            arr[(0,) * arr.ndim] = 0
+    for m in (exact_map, pickle.loads(pickle.dumps(exact_map))):
+        for arr in (m.damping, m.x, m.mode, m.eigenvalue, m.boundary[0]):
+            with pytest.raises(ValueError):
+                arr[(0,) * arr.ndim] = 0
+        with pytest.raises(TypeError):
+            m.fixed["rotor_speed"] = 1.0
 
 
 def test_save_load_round_trip_and_bad_files(exact_map, tmp_path):

@@ -115,9 +115,29 @@ class PointValues:
 
     @classmethod
     def empty(cls, n: int) -> PointValues:
+        """``n`` failed points (NaN, no mode), to be filled.
+
+        Parameters
+        ----------
+        n : int
+            Number of points.
+        """
         return cls(np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan + 0j), [""] * n, [None] * n)
 
     def set(self, k: int, damping: float, eigenvalue: complex, mode: str) -> None:
+        """Record the critical mode of point ``k``.
+
+        Parameters
+        ----------
+        k : int
+            Point index.
+        damping : float
+            Its damping ratio.
+        eigenvalue : complex
+            Its eigenvalue, 1/s (the frequency follows).
+        mode : str
+            Its name.
+        """
         self.damping[k] = damping
         self.eigenvalue[k] = eigenvalue
         self.frequency_hz[k] = abs(eigenvalue.imag) / (2.0 * math.pi)
@@ -125,6 +145,15 @@ class PointValues:
         self.error[k] = None
 
     def fail(self, k: int, message: str) -> None:
+        """Mark point ``k`` as failed.
+
+        Parameters
+        ----------
+        k : int
+            Point index.
+        message : str
+            Why it failed.
+        """
         self.damping[k] = self.frequency_hz[k] = np.nan
         self.eigenvalue[k] = np.nan + 0j
         self.mode[k] = ""
@@ -211,8 +240,9 @@ class MapEvaluator:
 
     spec: MapSpec
     context: object = None
-    _aero: dict = field(default_factory=dict, repr=False)
-    _mats: dict = field(default_factory=dict, repr=False)
+    _aero: dict = field(default_factory=dict, repr=False, init=False)
+    _mats: dict = field(default_factory=dict, repr=False, init=False)
+    _coupled: dict = field(default_factory=dict, repr=False, init=False)
 
     def __post_init__(self):
         from ..sweep import SweepContext
@@ -228,11 +258,13 @@ class MapEvaluator:
 
     # ---- models ----------------------------------------------------------------------
     def operating_point(self, values: Mapping[str, float]):
+        """The operating point of a point's parameter ``values`` (mapping name -> value)."""
         return operating_point_at(self.spec.case, values, self.spec.nominal_rotor_speed)
 
     def structure(self, values: Mapping[str, float]):
-        """The point's structure; with the blades' rigid-body inertia for ``houbolt_reed``
-        (the derivatives carry no blade inertia)."""
+        """The structure of a point's parameter ``values`` (mapping name -> value); with the
+        blades' rigid-body inertia for ``houbolt_reed`` (the derivatives carry no blade
+        inertia)."""
         case = self.spec.case
         st = structure_at(case, {k: values[k] for k in self.structural_names})
         if self.spec.method == "houbolt_reed" and case.propeller.has_mass:
@@ -245,6 +277,7 @@ class MapEvaluator:
         return tuple(float(values[k]) for k in self.structural_names)
 
     def matrices(self, values: Mapping[str, float]) -> _Matrices:
+        """Structure matrices of a point's parameter ``values`` (cached by the structural ones)."""
         key = self._struct_key(values)
         if key not in self._mats:
             self._mats[key] = _matrices_of(self.structure(values))
@@ -427,7 +460,12 @@ class MapEvaluator:
             return critical_of_modes(res.eigenvalues, 1.0, res.labels)
         from ...solvers.floquet import floquet_analysis
 
-        fl = floquet_analysis(_coupled_model(st, self.context.model), op, **self.options)
+        key = self._struct_key(values)
+        if key not in self._coupled:  # one symbolic build per structure (lines along the op)
+            if len(self._coupled) > 64:
+                self._coupled.clear()
+            self._coupled[key] = _coupled_model(st, self.context.model)
+        fl = floquet_analysis(self._coupled[key], op, **self.options)
         return critical_of_modes(fl.exponents, fl.structural_participation, fl.labels)
 
 

@@ -53,6 +53,10 @@ class GridCrossing:
         return self.x if self.along == "x" else self.y
 
 
+def _rebuild(cls, kwargs):
+    return cls(**kwargs)
+
+
 def _frozen_str(a) -> np.ndarray:
     out = np.array(a, dtype=str)
     out.setflags(write=False)
@@ -162,6 +166,12 @@ class StabilityMap:
         set_(self, "options", FrozenDict(self.options))
         set_(self, "evaluations", FrozenDict({k: int(n) for k, n in self.evaluations.items()}))
         set_(self, "damping_method", self.damping_method or self.method)
+
+    def __reduce__(self):
+        # through the constructor, so that an unpickled map (e.g. from a worker) is read-only too
+        from dataclasses import fields
+
+        return (_rebuild, (type(self), {f.name: getattr(self, f.name) for f in fields(self)}))
 
     # ---- derived -------------------------------------------------------------------------
     @property
