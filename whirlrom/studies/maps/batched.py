@@ -145,8 +145,12 @@ def coupled_blocks(hub, M, D, K, Phi) -> CoupledBlocks:
 
     P, n = M.shape[0], M.shape[1]
     dof_of_load = {load: dof for dof, load in LOAD_OF_DOF.items()}
-    rows_in = [HUB_DOFS.index(d) for d in hub.inputs]
-    rows_out = [HUB_DOFS.index(dof_of_load[lab]) for lab in hub.outputs]
+    # channels by label: hub-DOF inputs are driven by the structure, hub-load outputs load it;
+    # other signals of a hub model take no part in the free problem
+    ins = [k for k, d in enumerate(hub.inputs) if d in HUB_DOFS]
+    outs = [k for k, lab in enumerate(hub.outputs) if lab in dof_of_load]
+    rows_in = [HUB_DOFS.index(hub.inputs[k]) for k in ins]
+    rows_out = [HUB_DOFS.index(dof_of_load[hub.outputs[k]]) for k in outs]
     errors: list = [None] * P
     moved = np.any(Phi != 0.0, axis=2)  # (P, 6)
     connected = np.array([d in hub.inputs and LOAD_OF_DOF[d] in hub.outputs for d in HUB_DOFS])
@@ -157,7 +161,7 @@ def coupled_blocks(hub, M, D, K, Phi) -> CoupledBlocks:
             errors[k] = str(exc)
     Pi = Phi[:, rows_in, :]  # (P, m, n)
     PoT = Phi[:, rows_out, :].transpose(0, 2, 1)  # (P, n, p)
-    D0h, D1h, D2h = (np.asarray(a, float) for a in hub.D)
+    D0h, D1h, D2h = (np.asarray(a, float)[np.ix_(outs, ins)] for a in hub.D)
     M_eff = M - PoT @ D2h @ Pi if np.any(D2h) else np.array(M, float)
     D_eff = D - PoT @ D1h @ Pi
     K_eff = K - PoT @ D0h @ Pi
@@ -171,9 +175,9 @@ def coupled_blocks(hub, M, D, K, Phi) -> CoupledBlocks:
     if np.any(bad):  # keep the batched solves regular; the failed points are reported
         M_eff[bad] = np.eye(n)
     nx = hub.n_states
-    rhs = [K_eff, D_eff] + ([PoT @ np.asarray(hub.C, float)] if nx else [])
+    rhs = [K_eff, D_eff] + ([PoT @ np.asarray(hub.C, float)[outs]] if nx else [])
     sol = np.linalg.solve(M_eff, np.concatenate(rhs, axis=2))  # (P, n, 2n + nx)
-    BP = np.stack([np.asarray(b, float) @ Pi for b in hub.B]) if nx else np.zeros((3, P, 0, n))
+    BP = np.stack([np.asarray(b, float)[:, ins] @ Pi for b in hub.B]) if nx else np.zeros((3, P, 0, n))
     return CoupledBlocks(hub=hub, Aq=-sol[:, :, :n], Av=-sol[:, :, n : 2 * n], Ax=sol[:, :, 2 * n :],
                          BP=BP, errors=errors)
 

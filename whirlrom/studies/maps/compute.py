@@ -18,7 +18,7 @@ from ...warnings import WhirlromWarning
 from ..case import WhirlCase
 from .boundary import grid_segments, trace_boundary
 from .parameters import OPERATING, check_parameters, design_value
-from .points import BATCHED_METHODS, METHODS, MapSpec
+from .points import BATCHED_METHODS, METHODS, MapSpec, theodorsen_default
 from .result import GridCrossing, StabilityMap
 from .tasks import CrossingTask, GridTask, evaluator_for, run_crossing_tasks
 
@@ -284,7 +284,7 @@ def stability_map(
 
 def _effective_options(case, method: str, opts: dict) -> dict:
     if method == "houbolt_reed":
-        return {"theodorsen": opts.get("theodorsen", case.aero == "wagner")}
+        return {"theodorsen": opts.get("theodorsen", theodorsen_default(case))}
     return dict(opts)
 
 

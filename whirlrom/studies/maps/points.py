@@ -340,7 +340,7 @@ class MapEvaluator:
         elif method == "houbolt_reed":
             from ...identification import houbolt_reed
 
-            theo = self.options.get("theodorsen", case.aero == "wagner")
+            theo = self.options.get("theodorsen", theodorsen_default(case))
             out = resolve_hub_model(houbolt_reed(case.propeller, op, theodorsen=theo), op)
         elif method in ("rom", "pk"):
             if on_sweep_line(case, op):
@@ -469,8 +469,24 @@ class MapEvaluator:
         return critical_of_modes(fl.exponents, fl.structural_participation, fl.labels)
 
 
+def theodorsen_default(case) -> bool:
+    """Whether Houbolt-Reed derivatives of ``case`` carry the Theodorsen correction by default:
+    with unsteady (Wagner) strip aerodynamics, as :func:`whirlrom.flutter_sweep` does.
+
+    Parameters
+    ----------
+    case : WhirlCase
+        The case (its ``aero`` a model object with ``unsteady``, or a shorthand string).
+    """
+    aero = case.aero
+    return bool(getattr(aero, "unsteady", aero == "wagner"))
+
+
 def _coupled_model(structure, propeller_model):
     """The structure coupled with the nonlinear propeller model (the periodic system)."""
-    from ...model.coupled import CoupledPropellerModel
+    try:
+        from ...coupling.nonlinear import CoupledPropellerModel
+    except ImportError:  # before the coupled model moved next to the coupling
+        from ...model.coupled import CoupledPropellerModel
 
     return CoupledPropellerModel(structure, propeller_model)
