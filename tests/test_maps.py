@@ -270,6 +270,27 @@ def test_thrust_shrinks_the_quasi_steady_whirl_region():
     assert areas[5.0]["flutter"] < 0.95 * areas[0.0]["flutter"]
 
 
+@pytest.mark.slow
+def test_unstable_modes_count_whatever_their_share():
+    """Flap blades (60 Hz) on a soft pylon: the strongly unstable backward whirl holds 0.98 of
+    its participation in the structure with the exact model, but less than half with the ROM
+    (its states carry the low-frequency coupling). Unstable modes count regardless, so the ROM
+    map sees the instability the exact map sees."""
+    case = ref.case("flap", flap_frequency_hz=60.0)
+    ctx = whirlrom.SweepContext(case)
+    f = np.array([2.0])
+    rom = stability_map(case, pitch_frequency_hz=f, yaw_frequency_hz=f, method="rom", context=ctx)
+    exact = stability_map(case, pitch_frequency_hz=f, yaw_frequency_hz=f, method="exact", context=ctx)
+    op = case.nominal_operating_point()
+    st = structure_at(case, {"pitch_frequency_hz": 2.0, "yaw_frequency_hz": 2.0})
+    ms = CoupledSystem(st, ctx.rom(op.rotor_speed), op).modes()
+    k = int(np.argmin(np.abs(ms.eigenvalues - rom.eigenvalue[0, 0])))
+    assert ms.structural_participation[k] < 0.5 and ms.labels[k] == "propeller"
+    assert exact.mode[0, 0] == "backward whirl" and exact.damping[0, 0] < -0.5
+    # observed 3.3e-4 (ROM fit)
+    assert rom.damping[0, 0] == pytest.approx(exact.damping[0, 0], rel=1e-3)
+
+
 def test_failing_points_are_nan_and_reported():
     # Houbolt-Reed derivatives need airspeed > 0: the V = 0 row fails, the rest is kept
     case = ref.case("rigid")

@@ -382,7 +382,25 @@ def thrust_study(n: int = 25, *, aero: str = "quasi-steady", incidences=(0.0, 5.
     case0 = ref.case("rigid", aero)
     fig = plot_stability_map([maps[k] for k in keys], labels=labels, styles=styles, shade="all", ticks="all",
                              title=f"thrust: rigid blades, {aero} aerodynamics, {_nominal_title(case0)}")
+    for key, st in zip(keys, styles, strict=True):
+        _label_divergence(fig.axes[0], maps[key], f"static divergence ({key})", st["color"])
     return MapStudy("fig7_thrust", maps, numbers, fig)
+
+
+def _label_divergence(ax, m: StabilityMap, text: str, colour) -> None:
+    """Name the region where the critical mode is aperiodic, next to its cell of largest x."""
+    if m.is_line:
+        return
+    cells = [(i, j) for i, j, _ in m.unstable_polygons(cells=True)
+             if all(m.mode[jj, ii].endswith("(aperiodic)") for jj in (j, j + 1) for ii in (i, i + 1)
+                    if m.damping[jj, ii] < 0)]
+    if not cells:
+        return
+    i, j = max(cells, key=lambda c: (c[0], -c[1]))
+    x = 0.5 * (m.x[i] + m.x[i + 1])
+    y = m.y[j + 1]
+    ax.annotate(text, xy=(x, y), xytext=(0, 6), textcoords="offset points", ha="right", va="bottom",
+                fontsize=8, color=colour)
 
 
 def flapping_study(n: int = 25, *, flap_hz=(15.0, 30.0, 60.0), method: str = "rom", check_exact: bool = False,
@@ -486,6 +504,17 @@ def stiffness_study(n_stiffness: int = 21, n_speeds: int = 21, *, methods=("exac
 # ------------------------------------------------------------------------------------------
 # command-line body of the study scripts
 # ------------------------------------------------------------------------------------------
+def _plain(o):
+    """Numbers for JSON: NaN and inf become null (JSON has no such numbers)."""
+    if isinstance(o, dict):
+        return {k: _plain(v) for k, v in o.items()}
+    if isinstance(o, list | tuple):
+        return [_plain(v) for v in o]
+    if isinstance(o, float | np.floating) and not math.isfinite(o):
+        return None
+    return o
+
+
 def _json_default(o):
     if isinstance(o, np.generic):
         return o.item()
@@ -560,10 +589,11 @@ def map_script(study: str, argv=None, doc: str | None = None) -> dict:
         p = out / f"{res.name}_{key.replace(' ', '_')}.h5"
         m.save(p)
         data[key] = p
-    (out / f"{res.name}.json").write_text(json.dumps(res.numbers, indent=2, default=_json_default))
+    (out / f"{res.name}.json").write_text(
+        json.dumps(_plain(res.numbers), indent=2, default=_json_default, allow_nan=False))
     for key, m in res.maps.items():
         print(f"[{key}] " + m.summary())
-    print(json.dumps(res.numbers, indent=2, default=_json_default))
+    print(json.dumps(_plain(res.numbers), indent=2, default=_json_default))
     print(f"figure: {fig_path}")
     return {"figure": fig_path, "data": data, "numbers": res.numbers, "maps": res.maps}
 

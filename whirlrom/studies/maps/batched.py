@@ -208,15 +208,17 @@ def _inverse_iteration(S: np.ndarray, lam: np.ndarray):
 
 
 class _HubBasis:
-    """Eigendecomposition of the hub's ``A`` and the input matrices in its basis."""
+    """Eigendecomposition of the hub's ``A`` (its poles and eigenvectors)."""
 
     def __init__(self, hub):
         A = np.asarray(hub.A, float)
         self.ok = False
+        self.stable = True
         if A.shape[0] == 0:
             self.ok = True
             return
         mu, V = np.linalg.eig(A)
+        self.stable = bool(np.all(mu.real < 0.0))
         if not np.all(np.isfinite(mu)) or np.linalg.cond(V) > _COND_MAX:
             return
         self.mu, self.V, self.Vinv = mu, V, np.linalg.inv(V)
@@ -336,7 +338,9 @@ def critical_modes(blocks: CoupledBlocks, dofs, Phi: np.ndarray, *, whirl_labels
     -------
     damping : ndarray, shape (P,)
         ``-Re lambda / |lambda|`` of the critical mode (aperiodic divergence: -1); NaN where a
-        point has no structure-dominated mode or could not be coupled.
+        point has no structure-dominated mode or could not be coupled. When the hub model is
+        stable, an unstable mode is critical whatever its structural share (see
+        :func:`critical_of_modes`).
     eigenvalue : ndarray, complex, shape (P,)
     labels : list of str
     errors : list of (str or None)
@@ -373,6 +377,8 @@ def critical_modes(blocks: CoupledBlocks, dofs, Phi: np.ndarray, *, whirl_labels
             break
         p, v = structural_shares(blocks, idx_all[pending], cand, basis=basis, method=share_method)
         ok = p[:, :n2].sum(axis=1) >= min_participation
+        if basis.stable:  # a coupled instability, whichever states it lives in
+            ok |= key[pending, order[pending, rank]] < 0.0
         if np.any(ok):
             pts = idx_all[pending[ok]]
             hub_rot = np.einsum("krn,kn->rk", Phi[pts][:, 4:6, :], v[ok, : blocks.n])

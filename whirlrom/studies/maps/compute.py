@@ -147,7 +147,11 @@ def stability_map(
     Returns
     -------
     StabilityMap
-        ``damping[len(y), len(x)]`` and the boundary. Points that fail are NaN and listed in
+        ``damping[len(y), len(x)]``: least damping ratio of the structure-dominated modes
+        (structural share of the participation >= 0.5, the rule of
+        :class:`~whirlrom.coupling.CoupledSystem`), where an unstable mode counts whatever its
+        share (with a ROM the share depends on the realisation; any unstable coupled mode is an
+        instability), and the boundary. Points that fail are NaN and listed in
         ``failures`` (with a :class:`~whirlrom.warnings.WhirlromWarning`); the rest is kept.
 
     Raises

@@ -160,10 +160,19 @@ class PointValues:
         self.error[k] = message
 
 
-def critical_of_modes(eigenvalues, structural_share, labels,
-                      min_participation: float = MIN_PARTICIPATION) -> tuple[float, complex, str]:
+def critical_of_modes(eigenvalues, structural_share, labels, min_participation: float = MIN_PARTICIPATION,
+                      *, unstable_count: bool = True) -> tuple[float, complex, str]:
     """The map's per-point result from a solver's modes: the least damped structure-dominated
-    one (``Im lambda >= 0`` representatives; aperiodic modes included).
+    one (``Im lambda >= 0`` representatives; aperiodic modes included), or an unstable mode of
+    any structural share.
+
+    A mode's structural share measures where its participation lives, and with a fitted ROM
+    that depends on the realisation: a strongly coupled low-frequency whirl mode can hold less
+    than half of its participation in the structural states of a ROM and most of it in those
+    of the exact model. Since the isolated propeller is stable, any unstable coupled mode is a
+    coupled instability, so unstable modes always count (the map's boundary is the coupled
+    system's stability boundary); the damping of a stable point is that of its least damped
+    structure-dominated mode.
 
     Parameters
     ----------
@@ -176,6 +185,9 @@ def critical_of_modes(eigenvalues, structural_share, labels,
         Mode names.
     min_participation : float
         Structural share above which a mode counts.
+    unstable_count : bool
+        Count unstable modes of any share (False: structure-dominated modes only; for a
+        propeller model that is unstable by itself).
 
     Returns
     -------
@@ -185,7 +197,10 @@ def critical_of_modes(eigenvalues, structural_share, labels,
     """
     lam = np.asarray(eigenvalues, complex).ravel()
     share = np.broadcast_to(np.asarray(structural_share, float), lam.shape)
-    sel = np.flatnonzero((lam.imag >= 0) & (share >= min_participation) & np.isfinite(lam))
+    counted = share >= min_participation
+    if unstable_count:
+        counted = counted | (lam.real > 0)
+    sel = np.flatnonzero((lam.imag >= 0) & counted & np.isfinite(lam))
     if sel.size == 0:
         raise RuntimeError("the solver returned no structure-dominated mode")
     zeta = _eigen.damping_ratio(lam[sel])

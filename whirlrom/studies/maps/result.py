@@ -84,7 +84,9 @@ class StabilityMap:
         Second-axis grid.
     damping : ndarray, shape (ny, nx)
         Least damping ratio ``-Re lambda / |lambda|`` of the structure-dominated modes
-        (aperiodic divergence included, as -1); negative: unstable; NaN where a point failed.
+        (aperiodic divergence included, as -1); an unstable mode counts whatever its
+        structural share, so that negative means: the coupled system is unstable. NaN where a
+        point failed.
     frequency_hz : ndarray, shape (ny, nx)
         Frequency of that critical mode, Hz.
     eigenvalue : ndarray, complex, shape (ny, nx)
