@@ -375,6 +375,7 @@ def thrust_study(n: int = 25, *, aero: str = "quasi-steady", incidences=(0.0, 5.
             diffs[key] = crossing_differences(maps[key], ex)
     if diffs:
         numbers["crossing_rel_diff_vs_exact"] = diffs
+    numbers["seconds"] = {k: m.timings.get("total", math.nan) for k, m in maps.items()}
     keys = list(maps)
     styles = [dict(color=c, lw=2.0, ls="-") for c in ("C0", "C3", "C2", "C4")[: len(keys)]]
     labels = [f"{method_label(maps[k])}, incidence {k} (thrust {abs(numbers['thrust_n'][k]):.0f} N)"
@@ -440,6 +441,7 @@ def flapping_study(n: int = 25, *, flap_hz=(15.0, 30.0, 60.0), method: str = "ro
             diffs[key] = crossing_differences(maps[key], ex)
     if diffs:
         numbers["crossing_rel_diff_vs_exact"] = diffs
+    numbers["seconds"] = {k: m.timings.get("total", math.nan) for k, m in maps.items()}
     keys = list(maps)
     styles = [dict(color=c, lw=2.2 if c == "k" else 1.6, ls="-") for c in ("k", "C0", "C1", "C3", "C2")]
     styles = styles[: len(keys)]
@@ -486,8 +488,13 @@ def stiffness_study(n_stiffness: int = 21, n_speeds: int = 21, *, methods=("exac
         c = m.crossings_along("y", i_ref)
         numbers["onset_rotor_speed_at_reference_stiffness"][k] = float(c[0]) if c.size else math.nan
     numbers["reference_stiffness_grid_value"] = float(ks[i_ref])
+    numbers["seconds"] = {k: m.timings.get("total", math.nan) for k, m in maps.items()}
+    numbers["evaluations"] = {k: dict(m.evaluations) for k, m in maps.items()}
     styles = [_style(m) for m in maps.values()]
-    styles[0].update(ls="-", lw=2.0, marker=None)
+    for st, m in zip(styles, maps.values(), strict=True):
+        if m.method == "rom":
+            st.update(lw=1.4, ls="--", color="C0")
+    styles[0].update(ls="-", lw=3.2 if len(styles) > 1 else 2.0, marker=None)
     fig = plot_stability_map(list(maps.values()), styles=styles,
                              title=f"flutter boundary at constant advance ratio "
                                    f"J = {case.advance_ratio:.4f}, {blade} blades")
