@@ -124,6 +124,26 @@ def test_grid_points_equal_coupled_system(rigid, exact_map):
             assert m.mode[j, i] == cm.labels[0]
 
 
+def test_operating_and_geometry_axes_equal_coupled_system(rigid):
+    """Axes that change the operating point (density; airspeed held off the advance-ratio line)
+    and the hub mode shapes (pivot distance), point by point against CoupledSystem."""
+    from whirlrom.propeller import OperatingPoint
+
+    case, ctx = rigid
+    a = np.array([0.4, 0.8, 1.2])
+    rho = np.array([0.6, 1.225])
+    m = stability_map(case, pivot_distance=a, density=rho, airspeed=90.0, method="exact", context=ctx)
+    for j, r in enumerate(rho):
+        op = OperatingPoint(airspeed=90.0, rotor_speed=ref.ROTOR_SPEED, density=r)
+        lin = ctx.model.linearize(op)
+        for i, d in enumerate(a):
+            cm = CoupledSystem(case.structure.replace(pivot_distance=d), lin, op).critical_mode()
+            # observed bitwise equal
+            assert m.damping[j, i] == pytest.approx(cm.damping_ratio[0], rel=1e-13, abs=1e-16)
+            assert m.mode[j, i] == cm.labels[0]
+    assert m.fixed == {"airspeed": 90.0, "rotor_speed": ref.ROTOR_SPEED}
+
+
 @pytest.mark.parametrize("blade, method", [("flap", "exact"), ("rigid", "rom"), ("rigid-mass", "exact")])
 def test_participation_from_the_characteristic_matrix(blade, method):
     """The eigenvectors from T(lambda) in the hub basis (Woodbury for B2 != 0, flap blades) and

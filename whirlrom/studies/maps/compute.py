@@ -223,8 +223,12 @@ def stability_map(
         failures += [f for f in bmap.failures if not f[2].startswith("crossing:")]
         damping_method = bmap.method
         timings["bracket map"] = bmap.timings.get("total", math.nan)
-        segments = [_segment_of(c, xs, ys, damping) for c in bmap.crossings]
-        guess = [c.coordinate for c in bmap.crossings]
+        # every edge the bracket grid brackets; the estimate is the bracket map's crossing (or,
+        # where its root finding failed, the linear interpolation of the damping)
+        segments = grid_segments(xs, ys, damping)
+        found = {(c.along, c.line, c.segment): c.coordinate for c in bmap.crossings}
+        guess = [found.get((s.along, s.line, s.index), s.a + s.fa / (s.fa - s.fb) * (s.b - s.a))
+                 for s in segments]
         widen = _FLOQUET_WIDEN.get(bmap.method, 1e-3)
     else:
         t0 = time.perf_counter()
@@ -339,18 +343,6 @@ def _crossings(spec, ev, segments, rtol, guess, widen, progress):
     for k, r in zip(order, flat, strict=True):
         out[k] = r
     return out
-
-
-def _segment_of(c: GridCrossing, xs, ys, damping):
-    from .boundary import Segment
-
-    if c.along == "x":
-        j, i = c.line, c.segment
-        return Segment("x", j, i, float(ys[j]), float(xs[i]), float(xs[i + 1]), float(damping[j, i]),
-                       float(damping[j, i + 1]))
-    i, j = c.line, c.segment
-    return Segment("y", i, j, float(xs[i]), float(ys[j]), float(ys[j + 1]), float(damping[j, i]),
-                   float(damping[j + 1, i]))
 
 
 def _bracket_map(case, bracket, ctx, given, xs, ys, x_name, y_name, fixed, progress) -> StabilityMap:
