@@ -138,7 +138,7 @@ def main(argv=None) -> dict:
         print(f"  eigenvalue limit: {r['limit']:.3f} s ({r['n'] ** 2} LAPACK solves; "
               f"stacked {r['stacked']:.3f} s, chunked {r['chunked']:.3f} s)")
         print(f"  map:              {r['map']:.3f} s  = {r['ratio']:.2f} x the limit (goal <= 1.5)")
-        print("    stages: " + ", ".join(f"{k} {v:.3f} s" for k, v in r["timings"].items()))
+        print("    stages (last run): " + ", ".join(f"{k} {v:.3f} s" for k, v in r["timings"].items()))
         print(f"    point evaluations: {r['evaluations']}, boundary crossings: {r['crossings']}")
         print(f"  one-off model setup (not in the map): {r['setup']:.2f} s")
     if not args.skip_floquet:
@@ -151,8 +151,13 @@ def main(argv=None) -> dict:
               f"{r['bracket map']:.2f} s")
         print(f"  full Floquet grid, extrapolated: {r['full grid (extrapolated)']:.1f} s = "
               f"{r['ratio']:.1f} x the boundary")
-        n100 = r["point"] * 100 * 100
-        print(f"  (a 100 x 100 Floquet grid would take ~{n100 / 3600:.1f} h)")
+        per_crossing = r["evaluations"]["crossings"] / max(r["crossings"], 1)
+        n_cross = out["exact"]["crossings"]  # the boundary's crossings on the exact map's grid
+        boundary_n = n_cross * per_crossing * r["point"]
+        full_n = r["point"] * args.n**2
+        print(f"  on the {args.n} x {args.n} grid: full Floquet grid ~{full_n / 3600:.1f} h, "
+              f"Floquet boundary ~{boundary_n / 60:.1f} min ({n_cross} crossings x "
+              f"{per_crossing:.1f} analyses), {full_n / boundary_n:.0f} x less")
     return out
 
 
