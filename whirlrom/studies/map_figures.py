@@ -35,6 +35,8 @@ __all__ = [
     "MapStudy",
     "plot_stability_map",
     "method_label",
+    "crossing_differences",
+    "unstable_area_by_kind",
     "methods_study",
     "thrust_study",
     "flapping_study",
