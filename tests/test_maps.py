@@ -311,6 +311,7 @@ def test_unstable_modes_count_whatever_their_share():
     assert rom.damping[0, 0] == pytest.approx(exact.damping[0, 0], rel=1e-3)
 
 
+@pytest.mark.filterwarnings("ignore::whirlrom.warnings.AssumptionWarning")  # off windmilling: expected
 def test_failing_points_are_nan_and_reported():
     # Houbolt-Reed derivatives need airspeed > 0: the V = 0 row fails, the rest is kept
     case = ref.case("rigid")
