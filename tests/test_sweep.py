@@ -12,8 +12,18 @@ import whirlrom
 from whirlrom import reference as ref
 from whirlrom.coupling import CoupledSystem
 from whirlrom.model import PropellerModel
+from whirlrom.modes import Modes
 from whirlrom.structure.rigid_rotor import with_rigid_rotor
-from whirlrom.studies.sweep import SweepContext, flutter_sweep
+from whirlrom.studies.sweep import (
+    METHODS,
+    SweepContext,
+    flutter_sweep,
+    get_method,
+    register_method,
+    registered_methods,
+    solve_point,
+    unregister_method,
+)
 from whirlrom.warnings import WhirlromWarning
 
 
@@ -26,7 +36,7 @@ def test_reference_case_is_a_plain_value():
     assert case.dofs_to_identify == "in-plane"
     with pytest.raises(ValueError, match="rotor_speeds"):
         case.replace(rotor_speeds=(10.0, 5.0))
-    with pytest.raises(ValueError, match="method"):
+    with pytest.raises(ValueError, match=r"registered sweep methods \('rom', 'pk'.*'k-method'"):
         flutter_sweep(case, "k-method")
 
 
@@ -45,7 +55,7 @@ def test_no_aerodynamics_whirl_frequencies_equal_gyroscopic_closed_form(method):
     np.testing.assert_allclose(w_bw, backward, rtol=1e-9)
     np.testing.assert_allclose(w_fw, forward, rtol=1e-9)
     assert np.allclose(res.damping_ratio, 0.0, atol=1e-12)
-    assert res.flutter_points == []
+    assert res.flutter_points == ()
 
 
 def test_exact_and_floquet_flutter_points_agree_rigid_wagner():
@@ -128,8 +138,64 @@ def test_failing_point_is_reported_and_sweep_kept(monkeypatch):
     assert np.all(np.isfinite(others))
 
 
+def test_registry_lists_the_built_in_methods_with_their_properties():
+    assert registered_methods()[: len(METHODS)] == METHODS
+    spectra = {m for m in METHODS if get_method(m).uses_spectra}
+    assert spectra == {"rom", "pk", "g", "cfrf"}
+    assert {m: get_method(m).flutter_rtol for m in METHODS} == {
+        "rom": 1e-6, "pk": 1e-6, "g": 1e-6, "cfrf": 1e-6, "exact": 1e-8, "floquet": 1e-8,
+        "houbolt_reed": 1e-8}
+    with pytest.raises(ValueError, match="registered already"):
+        register_method("exact", get_method("exact").solve)
+    with pytest.raises(TypeError, match="callable"):
+        register_method("broken", 3.0)
+    with pytest.raises(ValueError, match="built-in"):
+        unregister_method("pk")
+
+
+def test_user_method_reusing_exact_gives_the_exact_flutter_point():
+    """A user method registered by name: the exact path restricted to the structural modes
+    (so it tracks fewer modes) finds the same flutter point as 'exact', by the same root find."""
+    calls = []
+
+    def structural_exact(ctx, rotor_speed, options):
+        calls.append(rotor_speed)
+        return get_method("exact").solve(ctx, rotor_speed, options).structural()
+
+    register_method("exact-structural", structural_exact, description="test method")
+    try:
+        assert "exact-structural" in registered_methods()
+        case = ref.case("rigid", n_speeds=6)
+        ctx = SweepContext(case)
+        mine = flutter_sweep(case, "exact-structural", context=ctx)
+        exact = flutter_sweep(case, "exact", context=ctx)
+        assert mine.method == "exact-structural" and set(mine.labels) == {"backward whirl", "forward whirl"}
+        assert len(calls) > len(case.rotor_speeds)  # the grid, then the root find
+        assert mine.onset.rotor_speed == exact.onset.rotor_speed
+        assert mine.onset.frequency_hz == exact.onset.frequency_hz
+        assert ctx.timings["exact-structural"] > 0
+        register_method("not-modes", lambda ctx, om, opts: (1.0,))
+        with pytest.raises(TypeError, match="expected whirlrom.modes.Modes"):
+            solve_point(ctx, "not-modes", 100.0)
+    finally:
+        for name in ("exact-structural", "not-modes"):
+            if name in registered_methods():
+                unregister_method(name)
+    assert "exact-structural" not in registered_methods()
+
+
+def test_solve_point_returns_the_oscillatory_modes():
+    case = ref.case("flap")
+    ctx = SweepContext(case)
+    ms = solve_point(ctx, "exact", 120.0)
+    assert isinstance(ms, Modes) and np.all(ms.eigenvalues.imag > 0)
+    # the flap names come from the linearised propeller's mode namer, not from the sweep
+    assert {"regressive flap", "progressive flap", "collective flap"} <= set(ms.labels)
+
+
 def test_top_level_names():
-    for name in ("Pylon2DOF", "ModalStructure", "CoupledSystem", "flutter_sweep"):
+    for name in ("Pylon2DOF", "ModalStructure", "CoupledSystem", "flutter_sweep", "Modes",
+                 "HubStateSpace", "register_method"):
         assert hasattr(whirlrom, name)
     assert hasattr(ref, "case")
 
@@ -137,24 +203,38 @@ def test_top_level_names():
 # --------------------------------------------------------------------- identification-based methods
 @pytest.fixture(scope="module")
 def rigid_sweeps():
-    """All methods on one shared context (the identified spectra are reused across methods)."""
+    """All methods on one shared context (the identified spectra at the grid speeds are reused
+    across methods); the flutter points of pk, g and cfrf are root finds of their own
+    (reuse_identified=False), not narrowed with the speeds other methods identified."""
     case = ref.case("rigid", n_speeds=6)
     ctx = SweepContext(case)
-    return {m: flutter_sweep(case, m, context=ctx) for m in ("exact", "floquet", "rom", "pk", "g", "cfrf")}
+    out = {m: flutter_sweep(case, m, context=ctx) for m in ("exact", "floquet", "rom")}
+    out.update({m: flutter_sweep(case, m, context=ctx, reuse_identified=False)
+                for m in ("pk", "g", "cfrf")})
+    return out
 
 
 @pytest.mark.slow
 def test_rigid_wagner_flutter_points_agree_across_methods(rigid_sweeps):
-    """Acceptance: rom, exact and floquet agree to 0.1 % on the flutter rotor speed and
-    frequency; pk and g within 1 %; the unstable mode is the backward whirl."""
+    """Acceptance (ceilings): rom, exact and floquet agree to 0.1 % on the flutter rotor speed
+    and frequency, pk, g and cfrf within 1 %; the unstable mode is the backward whirl. The
+    tolerances are a few times the observed differences (speed, frequency): floquet 5.9e-14,
+    1.2e-14 (the exponents agree to 1e-9); rom 3.2e-5, 5.3e-6 (pulse identification and fit);
+    pk 3.7e-8, 8.2e-9; g 4.3e-8, 9.0e-9; cfrf 4.7e-8, 9.7e-9 (identification noise, each its
+    own Brent root find to 1e-6)."""
     ref_pt = rigid_sweeps["exact"].onset
     assert ref_pt.mode == "backward whirl"
-    for method, tol in (("floquet", 1e-3), ("rom", 1e-3), ("pk", 1e-2), ("g", 1e-2), ("cfrf", 1e-2)):
+    tols = {"floquet": (1e-10, 1e-10), "rom": (1e-4, 2e-5), "pk": (2e-7, 4e-8), "g": (2e-7, 4e-8),
+            "cfrf": (2e-7, 4e-8)}
+    for method, (tol_speed, tol_freq) in tols.items():
         p = rigid_sweeps[method].onset
         assert p is not None, method
         assert p.mode == "backward whirl", method
-        assert p.rotor_speed == pytest.approx(ref_pt.rotor_speed, rel=tol), method
-        assert p.frequency_hz == pytest.approx(ref_pt.frequency_hz, rel=tol), method
+        assert p.rotor_speed == pytest.approx(ref_pt.rotor_speed, rel=tol_speed), method
+        assert p.frequency_hz == pytest.approx(ref_pt.frequency_hz, rel=tol_freq), method
+    # independent root finds: the three frequency-domain methods do not share iterates
+    speeds = {rigid_sweeps[m].onset.rotor_speed for m in ("pk", "g", "cfrf")}
+    assert len(speeds) == 3
 
 
 def _structure_with_axial_dof():
@@ -171,9 +251,10 @@ def _structure_with_axial_dof():
 @pytest.mark.slow
 @pytest.mark.parametrize("axial", [False, True])
 def test_flap_modes_found_by_cfrf_and_rom(axial):
-    """Flap blades: cfrf and rom find both cyclic flap modes within 1 % of the exact coupled
-    linearisation; the collective flap mode appears only when the structure moves the hub
-    axially (it is reactionless for pitch and yaw)."""
+    """Flap blades: cfrf and rom find both cyclic flap modes (acceptance 1 %) at the frequencies
+    of the exact coupled linearisation; the collective flap mode appears only when the
+    structure moves the hub axially (it is reactionless for pitch and yaw). Observed frequency
+    errors: cfrf 3.4e-5 (the fit of the coupled FRF), rom 1.7e-7."""
     from whirlrom.studies.sweep import solve_point
 
     case = ref.case("flap")
@@ -185,14 +266,14 @@ def test_flap_modes_found_by_cfrf_and_rom(axial):
     exact = solve_point(ctx, "exact", om)
     freqs = dict(zip(exact.labels, exact.frequency_hz, strict=False))
     assert {"regressive flap", "progressive flap", "collective flap"} <= set(freqs)
-    for method in ("cfrf", "rom"):
+    for method, tol in (("cfrf", 1e-4), ("rom", 1e-6)):
         got = solve_point(ctx, method, om)
         found = dict(zip(got.labels, got.frequency_hz, strict=False))
         for mode in ("regressive flap", "progressive flap"):
             assert mode in found, (method, got.labels)
-            assert found[mode] == pytest.approx(freqs[mode], rel=0.01), (method, mode)
+            assert found[mode] == pytest.approx(freqs[mode], rel=tol), (method, mode)
         if axial:
             assert "collective flap" in found, (method, got.labels)
-            assert found["collective flap"] == pytest.approx(freqs["collective flap"], rel=0.01)
+            assert found["collective flap"] == pytest.approx(freqs["collective flap"], rel=tol)
         else:
             assert "collective flap" not in found, (method, got.labels)

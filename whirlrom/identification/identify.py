@@ -140,7 +140,7 @@ def _poles(model, op) -> np.ndarray | None:
         # identify() reports instability itself, with identification-specific advice
         warnings.simplefilter("ignore", StabilityWarning)
         lin = model.linearize(op)
-    return np.asarray(lin.poles)
+    return np.asarray(lin.poles())
 
 
 def identify(
@@ -389,7 +389,7 @@ def identify(
         "model": model.propeller,
         "model_repr": repr(model),
         "blade_model": model.propeller.blade_model,
-        "aero": model.aero,
+        "aero": model.aero.name,
         "excitation": excitation,
         "exponential_window": a,
         "settings": settings,

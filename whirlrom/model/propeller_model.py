@@ -8,12 +8,12 @@ import logging
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
 from .. import _validation as v
+from ..aero.strip import AERO_SHORTHANDS, AeroModel, aero_model
 from ..hub_model import HubStateSpace
 from ..labels import HUB_DOFS, HUB_LOADS
 from ..propeller import OperatingPoint, Propeller
@@ -25,31 +25,30 @@ __all__ = ["PropellerModel", "TrimResult", "LinearPropeller", "SimulationResult"
 
 log = logging.getLogger(__name__)
 
-AERO_MODELS = ("wagner", "quasi-steady")
+AERO_MODELS = AERO_SHORTHANDS  # the shorthand strings; any whirlrom.aero.AeroModel is accepted
 INPUT_NAMES = HUB_DOFS + tuple(f"{d}_dot" for d in HUB_DOFS) + tuple(f"{d}_ddot" for d in HUB_DOFS)
-
-# Relative size of a pole's real part counted as unstable; Wagner lag poles sit at
-# |Re| ~ 10..1000 1/s, so 1e-9 of the spectral radius is far below any physical damping.
-_STABILITY_TOL = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
-class TrimResult:
+class TrimResult(v.FrozenPickle):
     """Steady state of the isolated propeller with the hub at rest.
 
-    Attributes
+    Parameters
     ----------
     op : OperatingPoint
         Flight condition trimmed at.
     states : ndarray, shape (n_states,)
-        Blade states in the model's type-major order.
+        Blade states in the model's type-major order (read-only).
     hub_loads : ndarray, shape (6,)
-        Steady loads on the hub ``(Fx, Fy, Fz, Mx, My, Mz)``, N and N m.
+        Steady loads on the hub ``(Fx, Fy, Fz, Mx, My, Mz)``, N and N m (read-only).
     residual : float
         Max-norm of the state derivative at the solution.
     state_names : tuple of str
-        Names of ``states`` in the same order, ``"<type>[<blade>]"`` (e.g. ``"beta[0]"``);
-        empty if not recorded.
+        Names of ``states`` in the same order, ``"<type>[<blade>]"`` (e.g. ``"beta[0]"``), then
+        the rotor-level states; empty if not recorded.
+    coning : float
+        Steady out-of-plane blade angle reported by the blade model
+        (:meth:`whirlrom.blades.BladeModel.coning`), rad; 0 for rigid blades.
     """
 
     op: OperatingPoint
@@ -57,6 +56,12 @@ class TrimResult:
     hub_loads: np.ndarray
     residual: float
     state_names: tuple[str, ...] = ()
+    coning: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "states", v.frozen_array(self.states))
+        object.__setattr__(self, "hub_loads", v.frozen_array(self.hub_loads))
+        object.__setattr__(self, "state_names", tuple(self.state_names))
 
     @property
     def thrust(self) -> float:
@@ -73,104 +78,84 @@ class TrimResult:
         """Shaft power absorbed, ``torque * Omega``, W."""
         return self.torque * self.op.rotor_speed
 
-    @property
-    def coning(self) -> float:
-        """Steady flap (coning) angle, rad; 0 for rigid blades."""
-        if self.state_names and self.state_names[0].startswith("beta["):
-            return float(self.states[0])
-        return 0.0
-
 
 @dataclass(frozen=True, eq=False)
-class LinearPropeller:
+class LinearPropeller(HubStateSpace):
     """The linearised isolated propeller in multi-blade coordinates (time-invariant, N >= 3).
 
-    ``z' = A z + B u``, ``F = C z + D u`` with ``u = (X, X', X'')`` (18 named inputs
-    ``x, ..., psi, x_dot, ..., psi_ddot``) and the six hub loads as outputs.
+    A :class:`~whirlrom.hub_model.HubStateSpace` from the hub motion ``X`` (inputs
+    ``x, y, z, phi, theta, psi``, m and rad) and its first two derivatives to the six hub loads
+    (outputs ``Fx .. Mz``, N and N m)::
 
-    Attributes
+        z' = A z + B[0] X + B[1] X' + B[2] X'',    F = C z + D[0] X + D[1] X' + D[2] X''
+
+    with the multi-blade states ``z`` named in :attr:`states` (e.g. ``beta_1c``, ``z1_s3_0``),
+    plus what was linearised. Built by :meth:`PropellerModel.linearize`.
+
+    Parameters
     ----------
-    propeller, aero, op :
-        What was linearised.
+    A : array_like, shape (n, n)
+        State matrix, 1/s.
+    B : array_like, shape (3, n, 6)
+        ``B[q]`` multiplies the q-th time derivative of the hub motion.
+    C : array_like, shape (6, n)
+        Output matrix.
+    D : array_like, shape (3, 6, 6)
+        ``D[q]`` multiplies the q-th time derivative of the hub motion.
+    inputs : sequence of str
+        The hub DOFs ``x, y, z, phi, theta, psi``.
+    outputs : sequence of str
+        The hub loads ``Fx, Fy, Fz, Mx, My, Mz``.
+    states : sequence of str
+        Multi-blade state names.
+    mode_namer : object, optional
+        Names the propeller modes of coupled systems (the hook of
+        :attr:`whirlrom.coupling.CoupledSystem.mode_labels`); default: the blade model
+        (:meth:`whirlrom.blades.BladeModel.name_modes`).
+    propeller : Propeller
+        The propeller linearised (keyword only, as the following).
+    aero : str or object
+        Aerodynamic model of the linearisation (its name, e.g. ``'wagner'``).
+    op : OperatingPoint
+        Flight condition.
     trim : TrimResult
         The steady state linearised about.
-    A : ndarray, shape (n, n)
-    B : ndarray, shape (n, 18)
-    C : ndarray, shape (6, n)
-    D : ndarray, shape (6, 18)
-    state_names : tuple of str
-        Multi-blade state names, e.g. ``beta_1c``, ``z1_s3_0``.
     azimuth : float
         Azimuth origin (rad) at which the periodic Jacobians were transformed.
-    input_names : tuple of str, length 18
-        Labels of the columns of ``B`` and ``D``: the hub DOFs ``x, y, z, phi, theta, psi``
-        (m, rad), then their first (``x_dot``, ...) and second (``x_ddot``, ...) time derivatives.
-    output_names : tuple of str, length 6
-        Labels of the rows of ``C`` and ``D``: the hub loads ``Fx, Fy, Fz, Mx, My, Mz`` (N, N m).
     """
 
-    propeller: Propeller
-    aero: str
-    op: OperatingPoint
-    trim: TrimResult
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    state_names: tuple[str, ...]
-    azimuth: float = 0.0
-    input_names: tuple[str, ...] = field(default=INPUT_NAMES)
-    output_names: tuple[str, ...] = field(default=HUB_LOADS)
+    propeller: Propeller = field(kw_only=True)
+    aero: object = field(kw_only=True)
+    op: OperatingPoint = field(kw_only=True)
+    trim: TrimResult = field(kw_only=True)
+    azimuth: float = field(default=0.0, kw_only=True)
 
-    @cached_property
-    def hub(self) -> HubStateSpace:
-        """The model as a :class:`~whirlrom.hub_model.HubStateSpace` (inputs split by derivative)."""
-        n = self.A.shape[0]
-        B3 = self.B.reshape(n, 3, 6).transpose(1, 0, 2)
-        D3 = self.D.reshape(6, 3, 6).transpose(1, 0, 2)
-        return HubStateSpace(
-            self.A, B3, self.C, D3, inputs=HUB_DOFS, outputs=HUB_LOADS, states=self.state_names
-        )
+    def __post_init__(self):
+        super().__post_init__()
+        if self.mode_namer is None:  # the blade model names the modes its states dominate
+            object.__setattr__(self, "mode_namer", self.propeller.blade)
 
-    def hub_state_space(self) -> HubStateSpace:
-        """Coupling interface: see :class:`~whirlrom.hub_model.HubStateSpace`."""
-        return self.hub
+    def jacobian_form(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The matrices with the 18 stacked inputs ``u = (X, X', X'')`` of the Jacobians.
 
-    @property
-    def n_states(self) -> int:
-        return self.A.shape[0]
-
-    @cached_property
-    def poles(self) -> np.ndarray:
-        """Eigenvalues of ``A``, 1/s."""
-        return self.hub.poles()
-
-    @property
-    def is_stable(self) -> bool:
-        p = self.poles
-        if p.size == 0:
-            return True
-        return bool(np.all(p.real < _STABILITY_TOL * max(1.0, np.max(np.abs(p)))))
-
-    def transfer(self, omega) -> np.ndarray:
-        """Exact hub transfer matrix ``H[n_freq, 6, 6]`` at ``omega`` (rad/s):
-        ``H[k, i, j] = dF_i / dX_j`` at ``s = i omega_k``."""
-        return self.hub.transfer(omega)
-
-    def transfer_s(self, s) -> np.ndarray:
-        """Transfer matrix at complex ``s`` (1/s), ``H[n_s, 6, 6]``."""
-        return self.hub.transfer_s(s)
-
-    def to_statespace(self):
-        """``(A, B, C, D)`` with inputs ``(X, X', X'')`` and hub-load outputs."""
-        return self.A, self.B, self.C, self.D
+        Returns
+        -------
+        tuple of ndarray
+            ``(A (n, n), B (n, 18), C (6, n), D (6, 18))`` with ``z' = A z + B u``,
+            ``F = C z + D u``; columns ``x, ..., psi, x_dot, ..., psi_dot, x_ddot, ...``
+            (:data:`INPUT_NAMES`). The inverse of ``B = Bj.reshape(n, 3, 6).transpose(1, 0, 2)``.
+        """
+        n, m, p = self.n_states, len(self.inputs), len(self.outputs)
+        Bj = self.B.transpose(1, 0, 2).reshape(n, 3 * m)
+        Dj = self.D.transpose(1, 0, 2).reshape(p, 3 * m)
+        return np.array(self.A), Bj, np.array(self.C), Dj
 
 
 @dataclass(frozen=True, eq=False)
-class SimulationResult:
-    """Time histories of a nonlinear propeller simulation.
+class SimulationResult(v.FrozenPickle):
+    """Time histories of a nonlinear propeller simulation (read-only arrays).
 
-    Attributes
+    Parameters
     ----------
     t : ndarray, shape (n_t,)
         Time, s.
@@ -196,13 +181,24 @@ class SimulationResult:
     op: OperatingPoint
     state_names: tuple[str, ...] = ()
 
+    def __post_init__(self):
+        for name in ("t", "hub_loads", "steady_loads", "states", "hub_motion"):
+            object.__setattr__(self, name, v.frozen_array(getattr(self, name)))
+        object.__setattr__(self, "state_names", tuple(self.state_names))
+
     @property
     def perturbation_loads(self) -> np.ndarray:
-        """``hub_loads - steady_loads``, shape (n_t, 6)."""
-        return self.hub_loads - self.steady_loads
+        """``hub_loads - steady_loads``, shape (n_t, 6) (read-only)."""
+        return v.frozen_array(self.hub_loads - self.steady_loads, copy=False)
 
     def load(self, label: str) -> np.ndarray:
-        """One hub-load history by label (``'Fx'`` ... ``'Mz'``)."""
+        """One hub-load history by label.
+
+        Parameters
+        ----------
+        label : str
+            ``'Fx'`` ... ``'Mz'``.
+        """
         return self.hub_loads[:, HUB_LOADS.index(v.choice("label", label, HUB_LOADS))]
 
 
@@ -212,10 +208,18 @@ class PropellerModel:
     Parameters
     ----------
     propeller : Propeller
-        Geometry, aerodynamics and blade model.
-    aero : {'wagner', 'quasi-steady'}
-        Strip aerodynamics: R. T. Jones's two-state Wagner approximation (two lag states per
-        strip, time constants from the local relative speed) or quasi-steady.
+        Geometry, aerodynamics and blade model (``propeller.blade``).
+    aero : AeroModel or str
+        Strip aerodynamics: an :class:`~whirlrom.aero.AeroModel` such as
+        :class:`~whirlrom.aero.Wagner` (R. T. Jones's two-state approximation, two lag states
+        per strip, time constants from the local relative speed) or
+        :class:`~whirlrom.aero.QuasiSteady`; the strings ``'wagner'`` and ``'quasi-steady'``
+        are shorthands for them.
+
+    Attributes
+    ----------
+    aero : AeroModel
+        The aerodynamic model object.
 
     Notes
     -----
@@ -223,11 +227,11 @@ class PropellerModel:
     azimuth origin are parameters of the CasADi functions.
     """
 
-    def __init__(self, propeller: Propeller, aero: str = "wagner"):
+    def __init__(self, propeller: Propeller, aero: AeroModel | str = "wagner"):
         if not isinstance(propeller, Propeller):
             raise TypeError(f"propeller must be a whirlrom.Propeller, got {type(propeller).__name__}")
         self.propeller = propeller
-        self.aero = v.choice("aero", aero, AERO_MODELS)
+        self.aero: AeroModel = aero_model(aero)
         self.equations: PropellerEquations = build_equations(propeller, self.aero)
         self._build_numeric()
 
@@ -244,11 +248,36 @@ class PropellerModel:
 
     @property
     def n_states(self) -> int:
+        """Length of the state vector (per-blade states of all blades, then rotor states)."""
         return self.equations.n_states
 
     @property
     def state_names(self) -> tuple[str, ...]:
+        """Names of the states (blade coordinates): ``'<type>[<blade>]'``, then the rotor states."""
         return self.equations.state_names
+
+    @property
+    def multiblade_state_names(self) -> tuple[str, ...]:
+        """Names of the states in multi-blade coordinates (``'<type>_<coord>'``, then the rotor
+        states), the order of :meth:`linearize` and :meth:`to_multiblade`."""
+        eq = self.equations
+        return mbc.state_names(eq.state_types, eq.n_blades, eq.rotor_states)
+
+    def to_multiblade(self, azimuth: float) -> np.ndarray:
+        """``T^-1(psi)``: multi-blade states from blade-coordinate states at blade 0's azimuth.
+
+        Parameters
+        ----------
+        azimuth : float
+            Azimuth of blade 0, rad.
+
+        Returns
+        -------
+        ndarray, shape (n_states, n_states)
+            Identity on the rotor-level states.
+        """
+        eq = self.equations
+        return mbc.state_transform(eq.n_types, eq.n_blades, azimuth, eq.n_rotor, inverse=True)
 
     def _build_numeric(self):
         eq = self.equations
@@ -300,7 +329,9 @@ class PropellerModel:
         p = self._params(op)
         n = self.n_states
         if n:
-            x0 = self._rootfinder(np.zeros(n), p).full().ravel()
+            prop = self.propeller
+            guess = {**prop.blade.trim_guess(prop, op), **self.aero.trim_guess(prop, op)}
+            x0 = self._rootfinder(self.equations.state_vector(guess), p).full().ravel()
             resid = float(np.max(np.abs(self.equations.ode(x0, np.zeros(18), 0.0, p).full())))
             scale = max(1.0, float(np.max(np.abs(x0))))
             if not np.all(np.isfinite(x0)) or resid > 1e-8 * scale * max(1.0, op.rotor_speed):
@@ -311,7 +342,10 @@ class PropellerModel:
         else:
             x0, resid = np.zeros(0), 0.0
         F = self.equations.loads(x0, np.zeros(18), 0.0, p).full().ravel()
-        return TrimResult(op=op, states=x0, hub_loads=F, residual=resid, state_names=self.state_names)
+        coning = self.propeller.blade.coning(self.equations.blade_states(x0, 0)) if n else 0.0
+        return TrimResult(
+            op=op, states=x0, hub_loads=F, residual=resid, state_names=self.state_names, coning=float(coning)
+        )
 
     def _periodic_jacobians(self, trim: TrimResult, azimuth: float):
         p = self._params(trim.op, azimuth)
@@ -364,21 +398,25 @@ class PropellerModel:
                         f"multi-blade system matrix {name} depends on the azimuth; the rotor is not "
                         "isotropic in axisymmetric flow, use Floquet analysis"
                     )
-        names = tuple(f"{s}_{c}" for s in self.equations.state_types for c in mbc.coordinate_names(N))
+        names = self.multiblade_state_names
+        n = Anr.shape[0]
         lin = LinearPropeller(
+            A=Anr,
+            B=Bnr.reshape(n, 3, 6).transpose(1, 0, 2),
+            C=Cnr,
+            D=D.reshape(6, 3, 6).transpose(1, 0, 2),
+            inputs=HUB_DOFS,
+            outputs=HUB_LOADS,
+            states=names,
             propeller=self.propeller,
             aero=self.aero,
             op=op,
             trim=trim,
-            A=Anr,
-            B=Bnr,
-            C=Cnr,
-            D=D,
-            state_names=names,
             azimuth=azimuth,
         )
         if not lin.is_stable:
-            unstable = lin.poles[lin.poles.real > 0]
+            poles = lin.poles()
+            unstable = poles[poles.real > 0]
             warnings.warn(
                 f"the isolated propeller is unstable at {op}: poles {np.round(unstable, 4)} 1/s "
                 "have positive real parts; its transfer matrix is not the response of a decaying "
@@ -390,9 +428,9 @@ class PropellerModel:
 
     def _transformed(self, trim: TrimResult, azimuth: float):
         A, B, C, D = self._periodic_jacobians(trim, azimuth)
-        nt = len(self.equations.state_types)
+        eq = self.equations
         Anr, Bnr, Cnr = mbc.transform_linear_system(
-            A, B, C, nt, self.propeller.n_blades, azimuth, trim.op.rotor_speed
+            A, B, C, eq.n_types, eq.n_blades, azimuth, trim.op.rotor_speed, eq.n_rotor
         )
         return Anr, Bnr, Cnr, D
 
@@ -422,7 +460,8 @@ class PropellerModel:
         t : array_like, shape (n_t,)
             Increasing output times, s; integration starts at ``t[0]``.
         x0 : array_like, optional
-            Initial blade states (type-major); the trim by default.
+            Initial states (blade coordinates, type-major, then the rotor-level states); the
+            trim by default.
         azimuth : float
             Azimuth origin, rad.
         rtol, atol : float

@@ -1,6 +1,6 @@
 """Floquet analysis of the coupled periodic system (the time-domain stability reference).
 
-The coupled model (:class:`~whirlrom.model.coupled.CoupledPropellerModel`) has blade states in
+The coupled model (:class:`~whirlrom.coupling.nonlinear.CoupledPropellerModel`) has blade states in
 blade coordinates, so its linearisation along the trim is periodic with the rotor period
 ``T = 2 pi / Omega``. The monodromy matrix ``Phi(T) = dz(T)/dz(0)`` comes from CVODES forward
 sensitivities of the nonlinear model (no linearisation by hand). Its eigenvalues ``mu`` give
@@ -15,67 +15,17 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from .. import _eigen
 from .. import _validation as v
-from ..model import mbc
+from ..modes import Modes
 from ..propeller import OperatingPoint
 
-__all__ = ["FloquetResult", "floquet_analysis"]
+__all__ = ["floquet_analysis"]
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True, eq=False)
-class FloquetResult(_eigen.EigenvalueMeasures):
-    """Characteristic exponents of the coupled periodic system.
-
-    Attributes
-    ----------
-    op : OperatingPoint
-        Flight condition analysed.
-    period : float
-        Rotor period ``T = 2 pi / Omega``, s.
-    multipliers : ndarray, complex, shape (n,)
-        Eigenvalues of the monodromy matrix.
-    exponents : ndarray, complex, shape (n,)
-        Characteristic exponents with the resolved frequency, 1/s.
-    harmonic : ndarray of int, shape (n,)
-        The resolved ambiguity ``m``: ``exponents = principal + i m Omega``.
-    harmonic_share : ndarray, shape (n,)
-        Energy share of the dominant harmonic in the fixed-frame Floquet mode (1 for a
-        time-invariant equivalent, e.g. an isotropic rotor with N >= 3).
-    mode_shapes : ndarray, complex, shape (n, n)
-        Fixed-frame mode shapes (structure states, then multi-blade blade states), columns.
-    labels : tuple of str
-        Mode names by the rule of :class:`~whirlrom.coupling.CoupledSystem`.
-    structural_participation : ndarray, shape (n,)
-        Share of each mode in the structural states (``q`` and ``q'``, the first ``2 n_dofs``
-        rows of ``mode_shapes``): sum of the normalised participation factors, 0..1.
-    """
-
-    op: OperatingPoint
-    period: float
-    multipliers: np.ndarray
-    exponents: np.ndarray
-    harmonic: np.ndarray
-    harmonic_share: np.ndarray
-    mode_shapes: np.ndarray
-    labels: tuple[str, ...]
-    structural_participation: np.ndarray
-
-    @property
-    def eigenvalues(self) -> np.ndarray:
-        """Alias of :attr:`exponents` (same role as the eigenvalues of the LTI solvers)."""
-        return self.exponents
-
-    @property
-    def is_stable(self) -> bool:
-        return bool(np.all(np.abs(self.multipliers) < 1.0))
 
 
 def floquet_analysis(
@@ -86,7 +36,7 @@ def floquet_analysis(
     method: str = "variational",
     rtol: float = 1e-12,
     atol: float = 1e-14,
-) -> FloquetResult:
+) -> Modes:
     """Floquet analysis of ``coupled`` at ``op``.
 
     Parameters
@@ -113,9 +63,20 @@ def floquet_analysis(
 
     Returns
     -------
-    FloquetResult
+    Modes
+        Every characteristic exponent (``method='floquet'``): ``eigenvalues`` with the
+        resolved frequency (1/s), ``shapes`` the structural part ``q`` of the fixed-frame
+        Floquet modes (largest component 1), labels by the rule of
+        :class:`~whirlrom.coupling.CoupledSystem` (flap modes named by the propeller's mode
+        namer), ``participation`` the structural share. ``diagnostics``: ``multipliers``
+        (eigenvalues of the monodromy matrix), ``harmonic`` (the resolved ambiguity ``m``:
+        exponent = principal + i m Omega), ``harmonic_share`` (energy share of the dominant
+        harmonic in the fixed-frame mode; 1 for a time-invariant equivalent such as an
+        isotropic rotor with N >= 3). ``details``: ``op``, ``period`` (``T = 2 pi / Omega``,
+        s), ``state_shapes`` (nz, nz) (fixed-frame shapes of all states: structure, then
+        multi-blade blade states) and ``state_names``.
     """
-    from ..coupling.coupled_system import label_modes, participation
+    from ..coupling.coupled_system import label_modes, participation, whirl_ratio
 
     if op.rotor_speed <= 0:
         raise ValueError(
@@ -137,17 +98,13 @@ def floquet_analysis(
     mu, U = np.linalg.eig(Phi_T)
     lam0 = (np.log(np.abs(mu)) + 1j * np.angle(mu)) / T
 
-    # fixed-frame transform of every sampled mode: structure states as they are, blade states
-    # in multi-blade coordinates at the sample's azimuth
+    # fixed-frame transform of every sampled mode: structure (and rotor-level) states as they
+    # are, blade states in multi-blade coordinates at the sample's azimuth
     n = coupled.n_dofs
-    N = coupled.propeller_model.propeller.n_blades
-    nt = len(coupled.propeller_model.equations.state_types)
     modes_t = S[:-1] @ U  # (n_s, nz, nz): Phi(t_i) u_j
     fixed = np.empty_like(modes_t)
     for i, ti in enumerate(grid[:-1]):
-        Tinv = np.kron(np.eye(nt), np.linalg.inv(mbc.coleman_matrix(N, Om * ti)))
-        fixed[i, : 2 * n] = modes_t[i, : 2 * n]
-        fixed[i, 2 * n :] = Tinv @ modes_t[i, 2 * n :]
+        fixed[i] = coupled.to_fixed_frame(Om * ti) @ modes_t[i]
     periodic = fixed * np.exp(-lam0[None, None, :] * grid[:-1, None, None])
     coeffs = np.fft.fft(periodic, axis=0) / n_samples  # coefficient of exp(+i k Omega t)
     k = np.fft.fftfreq(n_samples, d=1.0 / n_samples).astype(int)
@@ -163,25 +120,20 @@ def floquet_analysis(
     P = participation(shapes)
     Phi = np.asarray(coupled.structure.Phi, float)
     hub_rot = (Phi[[4, 5]] @ shapes[:n]).astype(complex)
-    labels = label_modes(
-        lam, P, tuple(coupled.structure.dofs), hub_rot, whirl_labels=bool(np.any(Phi[[4, 5]]))
-    )
-    from ..coupling.names import name_flap_modes
-
-    prop_names = tuple(
-        f"{s}_{c}" for s in coupled.propeller_model.equations.state_types for c in mbc.coordinate_names(N)
-    )
-    labels = name_flap_modes(labels, lam, P, shapes, prop_names, offset=2 * n)
-    return FloquetResult(
-        op=op,
-        period=T,
-        multipliers=mu,
-        exponents=lam,
-        harmonic=m,
-        harmonic_share=share,
-        mode_shapes=shapes,
-        labels=labels,
-        structural_participation=P[: 2 * n].sum(axis=0),
+    dofs = tuple(coupled.structure.dofs)
+    labels = label_modes(lam, P, dofs, hub_rot, whirl_labels=bool(np.any(Phi[[4, 5]])))
+    prop_names = coupled.propeller_model.multiblade_state_names
+    labels = coupled.propeller_model.propeller.blade.name_modes(labels, lam, P, shapes, prop_names, 2 * n)
+    q = shapes[:n]
+    ref = q[np.argmax(np.abs(q), axis=0), np.arange(nz)]
+    q = q / np.where(np.abs(ref) > 0, ref, 1.0)
+    return Modes(
+        eigenvalues=lam, shapes=q, labels=labels, participation=P[: 2 * n].sum(axis=0),
+        whirl_ratio=whirl_ratio(hub_rot[0], hub_rot[1], lam), indices=np.arange(nz),
+        dofs=dofs, method="floquet",
+        diagnostics={"multipliers": mu, "harmonic": m, "harmonic_share": share},
+        details={"op": op, "period": T, "state_shapes": shapes,
+                 "state_names": dofs + tuple(f"{d}_dot" for d in dofs) + prop_names},
     )
 
 
