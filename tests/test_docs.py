@@ -15,6 +15,10 @@ MODULES = [
     "whirlrom.studies.sweep", "whirlrom.studies.figures", "whirlrom.studies.demo", "whirlrom.config",
     "whirlrom.solvers.floquet", "whirlrom.solvers.cfrf", "whirlrom.coupling.nonlinear", "whirlrom.blades",
     "whirlrom.aero", "whirlrom.model.mbc", "whirlrom.model.symbolic",
+    "whirlrom.studies.maps", "whirlrom.studies.maps.batched", "whirlrom.studies.maps.boundary",
+    "whirlrom.studies.maps.critical", "whirlrom.studies.maps.parameters", "whirlrom.studies.maps.points",
+    "whirlrom.studies.maps.result", "whirlrom.studies.maps.tasks", "whirlrom.studies.maps.cli",
+    "whirlrom.studies.map_figures",
 ]
 SKIP_PARAMS = {"self", "cls", "args", "kwargs"}
 

@@ -163,6 +163,8 @@ def results():
                                              [cs.shapes, cs.shapes]),
         "ModalIdResult": whirlrom.matrix_pencil(record, 0.01, order=4),
         "FlutterSweep": whirlrom.flutter_sweep(case, "houbolt_reed"),
+        "StabilityMap": whirlrom.stability_map(case, pitch_frequency_hz=[3.0, 5.0, 7.0],
+                                               yaw_frequency_hz=[3.0, 5.0, 7.0], method="houbolt_reed"),
         "VectorFitResult": vector_fit(s, H, 4, 2),
         "RogerResult": roger_fit(OMEGA, tm.H, [0.5, 2.0], 2, time_scale=0.05),
         "MinimumStateResult": minimum_state_fit(OMEGA, tm.H, [0.5, 2.0], 2, time_scale=0.05),
@@ -190,7 +192,7 @@ def test_every_public_result_class_is_covered(results):
     "TransferMatrix", "SpectrumError", "PropellerROM", "FitAccuracy", "PoleTable",
     "HouboltReedDerivatives", "CoupledSystem", "HubConnection", "Modes", "Modes (pk)",
     "Modes (g)", "Modes (cfrf)", "Modes (floquet)", "PKSweepResult", "TrackedModes",
-    "ModalIdResult", "FlutterSweep", "VectorFitResult", "RogerResult", "MinimumStateResult",
+    "ModalIdResult", "FlutterSweep", "StabilityMap", "VectorFitResult", "RogerResult", "MinimumStateResult",
     "ModalStructure",
 ])
 def test_arrays_of_results_are_read_only(results, name):

@@ -26,6 +26,7 @@ from whirlrom.studies.maps.boundary import (
     trace_boundary,
     unstable_polygons,
 )
+from whirlrom.studies.maps.critical import critical_of_modes
 from whirlrom.studies.maps.parameters import structure_at
 from whirlrom.studies.maps.points import MapEvaluator, MapSpec, PointValues
 from whirlrom.studies.maps.tasks import CrossingTask, GridTask, run_task
@@ -168,8 +169,8 @@ def test_participation_from_the_characteristic_matrix(blade, method):
         auto = structural_shares(blocks, idx, lam)[0][:, :n2].sum(axis=1)
         inv = structural_shares(blocks, idx, lam, method="inverse-iteration")[0][:, :n2].sum(axis=1)
         # observed: 1.5e-14 (hub basis), 2.4e-10 (inverse iteration, shift offset 1e-10)
-        np.testing.assert_allclose(auto, cs.structural_participation, atol=1e-12)
-        np.testing.assert_allclose(inv, cs.structural_participation, atol=1e-8)
+        np.testing.assert_allclose(auto, cs.participation, atol=1e-12)
+        np.testing.assert_allclose(inv, cs.participation, atol=1e-8)
 
 
 def test_modal_structure_axes_equal_pylon_axes():
@@ -305,10 +306,44 @@ def test_unstable_modes_count_whatever_their_share():
     st = structure_at(case, {"pitch_frequency_hz": 2.0, "yaw_frequency_hz": 2.0})
     ms = CoupledSystem(st, ctx.rom(op.rotor_speed), op).modes()
     k = int(np.argmin(np.abs(ms.eigenvalues - rom.eigenvalue[0, 0])))
-    assert ms.structural_participation[k] < 0.5 and ms.labels[k] == "propeller"
+    assert ms.participation[k] < 0.5 and ms.labels[k] == "propeller"
     assert exact.mode[0, 0] == "backward whirl" and exact.damping[0, 0] < -0.5
+    # the ROM map names the mode by its hub whirl sense, as CoupledSystem names the exact one
+    assert rom.mode[0, 0] == "backward whirl"
+    # the per-point path (a solver's Modes) applies the same rules: observed bitwise equal
+    zeta, lam, name = critical_of_modes(ms, st)
+    assert (zeta, name) == (pytest.approx(rom.damping[0, 0], rel=1e-12), "backward whirl")
+    assert lam == pytest.approx(rom.eigenvalue[0, 0], rel=1e-12)
+    # without the stable-propeller rule only the structure-dominated modes count
+    assert critical_of_modes(ms, st, hub_stable=False)[0] > 0
     # observed 3.3e-4 (ROM fit)
     assert rom.damping[0, 0] == pytest.approx(exact.damping[0, 0], rel=1e-3)
+
+
+def test_houbolt_reed_defaults_to_theodorsen_with_wagner_aerodynamics(rigid):
+    """A Wagner case's Houbolt-Reed map is Theodorsen-corrected by default (the aerodynamic
+    model's ``unsteady``), point by point against CoupledSystem with the corrected derivatives
+    built directly; the correction moves the map by far more than round-off."""
+    from whirlrom.identification import houbolt_reed
+
+    case, ctx = rigid
+    assert case.aero.unsteady
+    f = np.array([3.0, 5.0, 7.0])
+    m = stability_map(case, pitch_frequency_hz=f, yaw_frequency_hz=f, method="houbolt_reed", context=ctx)
+    qs = stability_map(case, pitch_frequency_hz=f, yaw_frequency_hz=f, method="houbolt_reed", context=ctx,
+                       options={"theodorsen": False})
+    assert m.options["theodorsen"] is True and qs.options["theodorsen"] is False
+    op = case.nominal_operating_point()
+    hr = houbolt_reed(case.propeller, op, theodorsen=True)
+    for j, fy in enumerate(f):
+        for i, fp in enumerate(f):
+            st = structure_at(case, {"pitch_frequency_hz": fp, "yaw_frequency_hz": fy})
+            cm = CoupledSystem(st, hr, op).critical_mode()  # rigid massless blades: no inertia to add
+            # observed bitwise equal (the same matrices through the batched call)
+            assert m.damping[j, i] == pytest.approx(cm.damping_ratio[0], rel=1e-13, abs=1e-16)
+    # observed: the correction changes the damping by up to 0.10 (a silently dropped default
+    # would leave the two maps equal)
+    assert np.max(np.abs(m.damping - qs.damping)) > 1e-2
 
 
 @pytest.mark.filterwarnings("ignore::whirlrom.warnings.AssumptionWarning")  # off windmilling: expected

@@ -211,7 +211,7 @@ def _plot_line(maps, ax, labels, styles, title):
 class MapStudy:
     """Maps of one comparison, their key numbers and the figure.
 
-    Attributes
+    Parameters
     ----------
     name : str
         File stem of the study (``fig6_methods``, ...).

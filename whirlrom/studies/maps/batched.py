@@ -9,10 +9,10 @@ first-order system of :class:`whirlrom.coupling.CoupledSystem` for all variants 
     Aq = -M_eff^-1 K_eff,  Av = -M_eff^-1 D_eff,  Ax = M_eff^-1 Phi_out^T C,
     Bq = B0 Phi_in + B2 Phi_in Aq,  Bv = B1 Phi_in + B2 Phi_in Av,  A~ = A + B2 Phi_in Ax,
 
-and :func:`critical_modes` finds the least damped structure-dominated mode of each from one
-batched eigenvalue call. Eigenvectors are needed only for the candidates (ascending damping
-ratio until one is structure-dominated). For an eigenvalue ``lambda`` of ``S`` they follow from
-the ``n x n`` characteristic matrix
+and :func:`critical_modes` finds the least damped counted mode of each (the rules of
+:mod:`whirlrom.studies.maps.critical`) from one batched eigenvalue call. Eigenvectors are
+needed only for the candidates (ascending damping ratio until one counts). For an eigenvalue
+``lambda`` of ``S`` they follow from the ``n x n`` characteristic matrix
 
     T(lambda) = Aq + lambda Av - lambda^2 I - Ax (A~ - lambda I)^-1 (Bq + lambda Bv):
 
@@ -33,11 +33,10 @@ import numpy as np
 
 from ... import _eigen
 from ...labels import HUB_DOFS
+from .critical import MIN_PARTICIPATION, counted_modes, name_counted_modes
 
 __all__ = ["CoupledBlocks", "coupled_blocks", "critical_modes", "structural_shares", "MIN_PARTICIPATION"]
 
-#: Share of the structural states above which a mode is structure-dominated (CoupledSystem's).
-MIN_PARTICIPATION = 0.5
 # Relative offset of the inverse-iteration shift from the converged eigenvalue: the shifted
 # matrix must not be exactly singular (LAPACK would stop), and an offset of 1e-10 |lambda|
 # leaves the eigenvector contaminated by the other modes at ~1e-10 / (relative gap), far below
@@ -54,7 +53,7 @@ _POLE_GAP = 1e-8
 class CoupledBlocks:
     """Blocks of the coupled first-order system for ``P`` structures and one hub model.
 
-    Attributes
+    Parameters
     ----------
     hub : HubStateSpace
         The shared hub model.
@@ -317,7 +316,11 @@ def structural_shares(blocks: CoupledBlocks, k: np.ndarray, lam: np.ndarray, *, 
 
 def critical_modes(blocks: CoupledBlocks, dofs, Phi: np.ndarray, *, whirl_labels: bool,
                    min_participation: float = MIN_PARTICIPATION, share_method: str = "auto"):
-    """Least damped structure-dominated mode of every point (one batched eigenvalue call).
+    """Least damped counted mode of every point (one batched eigenvalue call).
+
+    Which modes count and their names: :mod:`whirlrom.studies.maps.critical` (structure-
+    dominated modes, and every unstable mode when the hub model is stable; CoupledSystem's
+    labels and the hub model's ``mode_namer``).
 
     Parameters
     ----------
@@ -338,12 +341,13 @@ def critical_modes(blocks: CoupledBlocks, dofs, Phi: np.ndarray, *, whirl_labels
     -------
     damping : ndarray, shape (P,)
         ``-Re lambda / |lambda|`` of the critical mode (aperiodic divergence: -1); NaN where a
-        point has no structure-dominated mode or could not be coupled. When the hub model is
-        stable, an unstable mode is critical whatever its structural share (see
-        :func:`critical_of_modes`).
+        point has no mode that counts or could not be coupled.
     eigenvalue : ndarray, complex, shape (P,)
+        Its eigenvalue, 1/s.
     labels : list of str
+        Its name.
     errors : list of (str or None)
+        Why a point failed.
     """
     from ...coupling.coupled_system import label_modes
 
@@ -361,8 +365,9 @@ def critical_modes(blocks: CoupledBlocks, dofs, Phi: np.ndarray, *, whirl_labels
     key = np.where(lam.imag >= 0, zeta, np.inf)  # one member of each conjugate pair, reals kept
     order = np.argsort(key, axis=1, kind="stable")
     basis = _HubBasis(blocks.hub)
+    namer = getattr(blocks.hub, "mode_namer", None)
     pending = np.arange(idx_all.size)
-    n2 = 2 * blocks.n
+    n, n2 = blocks.n, 2 * blocks.n
     for rank in range(lam.shape[1]):
         if pending.size == 0:
             break
@@ -376,13 +381,16 @@ def critical_modes(blocks: CoupledBlocks, dofs, Phi: np.ndarray, *, whirl_labels
         if pending.size == 0:
             break
         p, v = structural_shares(blocks, idx_all[pending], cand, basis=basis, method=share_method)
-        ok = p[:, :n2].sum(axis=1) >= min_participation
-        if basis.stable:  # a coupled instability, whichever states it lives in
-            ok |= key[pending, order[pending, rank]] < 0.0
+        ok = counted_modes(cand, p[:, :n2].sum(axis=1), hub_stable=basis.stable,
+                           min_participation=min_participation)
         if np.any(ok):
             pts = idx_all[pending[ok]]
-            hub_rot = np.einsum("krn,kn->rk", Phi[pts][:, 4:6, :], v[ok, : blocks.n])
+            hub_rot = np.einsum("krn,kn->rk", Phi[pts][:, 4:6, :], v[ok, :n])
             names = label_modes(cand[ok], p[ok].T, tuple(dofs), hub_rot, whirl_labels=whirl_labels)
+            if namer is not None:  # CoupledSystem's second step (e.g. flap modes of flap blades)
+                names = namer.name_modes(names, cand[ok], p[ok].T, v[ok].T, tuple(blocks.hub.states), n2)
+            names = name_counted_modes(names, cand[ok], (p[ok, :n] + p[ok, n:n2]).T, hub_rot, dofs,
+                                       whirl_labels=whirl_labels)
             damping[pts] = _eigen.damping_ratio(cand[ok])
             eig[pts] = cand[ok]
             for pt, name in zip(pts, names, strict=True):

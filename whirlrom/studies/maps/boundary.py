@@ -43,7 +43,7 @@ _MAX_ITER = 200
 class Segment:
     """A grid edge whose ends have opposite stability.
 
-    Attributes
+    Parameters
     ----------
     along : {'x', 'y'}
         Direction of the grid line: ``'x'`` for a row (``y`` fixed), ``'y'`` for a column.
@@ -88,7 +88,7 @@ class Segment:
 class SegmentRoot:
     """Result of the root finding on one segment.
 
-    Attributes
+    Parameters
     ----------
     t : float
         Crossing coordinate along the line (NaN if the root finding failed).

@@ -99,8 +99,8 @@ def stability_map(
     progress: bool = False,
     **values,
 ) -> StabilityMap:
-    """Least damping of the coupled structure-dominated modes over two parameters, and the
-    stability boundary located by root finding on every grid line it crosses.
+    """Least damping of the coupled system over two parameters, and the stability boundary
+    located by root finding on every grid line it crosses.
 
     Parameters
     ----------
@@ -147,12 +147,13 @@ def stability_map(
     Returns
     -------
     StabilityMap
-        ``damping[len(y), len(x)]``: least damping ratio of the structure-dominated modes
-        (structural share of the participation >= 0.5, the rule of
-        :class:`~whirlrom.coupling.CoupledSystem`), where an unstable mode counts whatever its
-        share (with a ROM the share depends on the realisation; any unstable coupled mode is an
-        instability), and the boundary. Points that fail are NaN and listed in
-        ``failures`` (with a :class:`~whirlrom.warnings.WhirlromWarning`); the rest is kept.
+        ``damping[len(y), len(x)]``: least damping ratio of the modes that count, i.e. the
+        structure-dominated modes (structural share of the participation >= 0.5, the rule of
+        :class:`~whirlrom.coupling.CoupledSystem`) and, when the isolated propeller model is
+        stable, every unstable mode whatever its share (the share depends on the hub model's
+        realisation; see :class:`StabilityMap` for the rule and the mode names), and the
+        boundary. Points that fail are NaN and listed in ``failures`` (with a
+        :class:`~whirlrom.warnings.WhirlromWarning`); the rest is kept.
 
     Raises
     ------

@@ -56,7 +56,7 @@ _TWO_PI = 2.0 * math.pi
 class MapParameter:
     """One quantity a stability map can vary.
 
-    Attributes
+    Parameters
     ----------
     name : str
         Name used by :func:`whirlrom.stability_map` (e.g. ``'pitch_frequency_hz'``).

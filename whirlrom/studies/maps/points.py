@@ -1,16 +1,15 @@
-"""Stability of the coupled system at map points: the least damped structure-dominated mode.
+"""Stability of the coupled system at map points: the least damped mode that counts.
 
 For the state-space methods (``rom``, ``exact``, ``houbolt_reed``) one hub model serves every
 point of an operating point; only the structure changes. The coupled state matrices of all
 those points are assembled with batched array operations (the same algebra as
 :class:`whirlrom.coupling.CoupledSystem`) and their eigenvalues come from one batched LAPACK
 call; eigenvectors are found only for the candidates of the critical mode (see
-:mod:`whirlrom.studies.maps.batched`). A mode is structure-dominated when the structural
-states ``q, q'`` hold at least half of its participation (the rule of ``CoupledSystem``), and
-it is named as ``CoupledSystem`` names it.
+:mod:`whirlrom.studies.maps.batched`). Which modes count and their names:
+:mod:`whirlrom.studies.maps.critical`.
 
-The per-point methods (``pk``, ``floquet``) turn their solver's modes into the same result in
-one place, :func:`critical_of_modes`.
+The per-point methods (``pk``, ``floquet``) return :class:`~whirlrom.modes.Modes`, which
+become the same result in one place, :func:`~whirlrom.studies.maps.critical.critical_of_modes`.
 """
 
 from __future__ import annotations
@@ -22,8 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ... import _eigen
-from .batched import MIN_PARTICIPATION, coupled_blocks, critical_modes
+from .batched import coupled_blocks, critical_modes
+from .critical import MIN_PARTICIPATION, critical_of_modes
 from .parameters import OPERATING, check_parameters, on_sweep_line, operating_point_at, structure_at
 
 __all__ = [
@@ -31,6 +30,7 @@ __all__ = [
     "PointValues",
     "MapEvaluator",
     "critical_of_modes",
+    "theodorsen_default",
     "METHODS",
     "BATCHED_METHODS",
     "MIN_PARTICIPATION",
@@ -93,7 +93,7 @@ class MapSpec:
 class PointValues:
     """Critical mode at a set of points (NaN and an error message where a point failed).
 
-    Attributes
+    Parameters
     ----------
     damping : ndarray, shape (P,)
         Least damping ratio of the structure-dominated modes (negative: unstable).
@@ -158,54 +158,6 @@ class PointValues:
         self.eigenvalue[k] = np.nan + 0j
         self.mode[k] = ""
         self.error[k] = message
-
-
-def critical_of_modes(eigenvalues, structural_share, labels, min_participation: float = MIN_PARTICIPATION,
-                      *, unstable_count: bool = True) -> tuple[float, complex, str]:
-    """The map's per-point result from a solver's modes: the least damped structure-dominated
-    one (``Im lambda >= 0`` representatives; aperiodic modes included), or an unstable mode of
-    any structural share.
-
-    A mode's structural share measures where its participation lives, and with a fitted ROM
-    that depends on the realisation: a strongly coupled low-frequency whirl mode can hold less
-    than half of its participation in the structural states of a ROM and most of it in those
-    of the exact model. Since the isolated propeller is stable, any unstable coupled mode is a
-    coupled instability, so unstable modes always count (the map's boundary is the coupled
-    system's stability boundary); the damping of a stable point is that of its least damped
-    structure-dominated mode.
-
-    Parameters
-    ----------
-    eigenvalues : array_like, complex, shape (k,)
-        Modes' eigenvalues (or characteristic exponents), 1/s.
-    structural_share : array_like, shape (k,)
-        Share of the structural states in each mode's participation (1 for solvers that only
-        return structural modes, e.g. pk).
-    labels : sequence of str
-        Mode names.
-    min_participation : float
-        Structural share above which a mode counts.
-    unstable_count : bool
-        Count unstable modes of any share (False: structure-dominated modes only; for a
-        propeller model that is unstable by itself).
-
-    Returns
-    -------
-    damping : float
-    eigenvalue : complex
-    mode : str
-    """
-    lam = np.asarray(eigenvalues, complex).ravel()
-    share = np.broadcast_to(np.asarray(structural_share, float), lam.shape)
-    counted = share >= min_participation
-    if unstable_count:
-        counted = counted | (lam.real > 0)
-    sel = np.flatnonzero((lam.imag >= 0) & counted & np.isfinite(lam))
-    if sel.size == 0:
-        raise RuntimeError("the solver returned no structure-dominated mode")
-    zeta = _eigen.damping_ratio(lam[sel])
-    k = sel[int(np.argmin(zeta))]
-    return float(_eigen.damping_ratio(lam[k])), complex(lam[k]), str(labels[k])
 
 
 # ------------------------------------------------------------------------------------------
@@ -340,7 +292,14 @@ class MapEvaluator:
 
     def aero(self, op):
         """The method's propeller representation at ``op`` (cached): a HubStateSpace for the
-        state-space methods, the identified TransferMatrix for ``pk``, None for ``floquet``."""
+        state-space methods, the identified TransferMatrix for ``pk``; for ``floquet`` whether
+        the isolated propeller is stable (its exact linearisation's poles).
+
+        Parameters
+        ----------
+        op : OperatingPoint
+            The operating point.
+        """
         key = _op_key(op)
         if key in self._aero:
             return self._aero[key]
@@ -351,21 +310,22 @@ class MapEvaluator:
         from ...coupling import resolve_hub_model
 
         if method == "exact":
-            out = resolve_hub_model(ctx.model.linearize(op), op)
+            out = resolve_hub_model(ctx.model.linearize(op))
         elif method == "houbolt_reed":
             from ...identification import houbolt_reed
 
             theo = self.options.get("theodorsen", theodorsen_default(case))
-            out = resolve_hub_model(houbolt_reed(case.propeller, op, theodorsen=theo), op)
+            out = resolve_hub_model(houbolt_reed(case.propeller, op, theodorsen=theo))
         elif method in ("rom", "pk"):
             if on_sweep_line(case, op):
                 tm = ctx.spectra(op.rotor_speed)
                 rom = ctx.rom(op.rotor_speed) if method == "rom" else None
             else:
                 tm, rom = self._identify(op, fit=method == "rom")
-            out = resolve_hub_model(rom, op) if method == "rom" else tm
-        else:
-            out = None
+            out = resolve_hub_model(rom) if method == "rom" else tm
+        else:  # floquet: the periodic model is built per structure; here only whether the
+            # isolated propeller is stable (the rule of counting unstable modes needs it)
+            out = ctx.model.linearize(op).is_stable
         self.timings["models"] = self.timings.get("models", 0.0) + time.perf_counter() - t0
         self._aero[key] = out
         return out
@@ -468,11 +428,8 @@ class MapEvaluator:
         if self.spec.method == "pk":
             from ...solvers import pk_solve
 
-            res = pk_solve(st, aero, op, **self.options)
-            if not np.all(res.converged):
-                bad = [lab for lab, c in zip(res.labels, res.converged, strict=True) if not c]
-                raise RuntimeError(f"pk did not converge for the modes {bad}")
-            return critical_of_modes(res.eigenvalues, 1.0, res.labels)
+            # every pk root is a structural mode (share 1): the propeller's stability is moot
+            return critical_of_modes(pk_solve(st, aero, op, **self.options), st)
         from ...solvers.floquet import floquet_analysis
 
         key = self._struct_key(values)
@@ -480,28 +437,25 @@ class MapEvaluator:
             if len(self._coupled) > 64:
                 self._coupled.clear()
             self._coupled[key] = _coupled_model(st, self.context.model)
-        fl = floquet_analysis(self._coupled[key], op, **self.options)
-        return critical_of_modes(fl.exponents, fl.structural_participation, fl.labels)
+        return critical_of_modes(floquet_analysis(self._coupled[key], op, **self.options), st,
+                                 hub_stable=bool(aero))
 
 
 def theodorsen_default(case) -> bool:
     """Whether Houbolt-Reed derivatives of ``case`` carry the Theodorsen correction by default:
-    with unsteady (Wagner) strip aerodynamics, as :func:`whirlrom.flutter_sweep` does.
+    with unsteady strip aerodynamics (``case.aero.unsteady``, e.g. Wagner), as
+    :func:`whirlrom.flutter_sweep` does.
 
     Parameters
     ----------
     case : WhirlCase
-        The case (its ``aero`` a model object with ``unsteady``, or a shorthand string).
+        The case.
     """
-    aero = case.aero
-    return bool(getattr(aero, "unsteady", aero == "wagner"))
+    return bool(case.aero.unsteady)
 
 
 def _coupled_model(structure, propeller_model):
     """The structure coupled with the nonlinear propeller model (the periodic system)."""
-    try:
-        from ...coupling.nonlinear import CoupledPropellerModel
-    except ImportError:  # before the coupled model moved next to the coupling
-        from ...model.coupled import CoupledPropellerModel
+    from ...coupling.nonlinear import CoupledPropellerModel
 
     return CoupledPropellerModel(structure, propeller_model)

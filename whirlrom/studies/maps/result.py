@@ -19,7 +19,7 @@ _KIND, _SCHEMA = "StabilityMap", 1
 class GridCrossing:
     """A point of the stability boundary on a grid line.
 
-    Attributes
+    Parameters
     ----------
     x, y : float
         Coordinates; the one of the grid line (``y`` for a row, ``x`` for a column) is the
@@ -53,10 +53,6 @@ class GridCrossing:
         return self.x if self.along == "x" else self.y
 
 
-def _rebuild(cls, kwargs):
-    return cls(**kwargs)
-
-
 def _frozen_str(a) -> np.ndarray:
     out = np.array(a, dtype=str)
     out.setflags(write=False)
@@ -64,10 +60,32 @@ def _frozen_str(a) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class StabilityMap:
-    """Least damping of the coupled structure-dominated modes over two parameters.
+class StabilityMap(v.FrozenPickle):
+    """Least damping of the coupled system over two parameters, and its stability boundary.
 
-    Attributes
+    Immutable: read-only arrays, tuples and read-only mappings (also after unpickling).
+
+    Which modes count at a point (``damping``, ``mode``): the modes of the coupled system
+    whose structural states ``q, q'`` hold at least half of the participation factors (the
+    structure-dominated modes of :class:`~whirlrom.coupling.CoupledSystem`) and, when the
+    isolated hub model is stable (every pole of the propeller model in the left half-plane;
+    for ``floquet`` its exact linearisation at the point's operating point), also every
+    unstable mode whatever its structural share. The share depends on the hub model's
+    realisation (a fitted ROM may hold the whirl mode of a soft pylon with flap blades mostly
+    in its own states, 0.46 structural against 0.98 with the exact linearisation), while an
+    unstable mode of a stable propeller is a coupled instability in every realisation; so a
+    negative damping means that the coupled system is unstable, for every method alike. With
+    an unstable hub model only structure-dominated modes count. Every pk root is structural.
+    The rules: :mod:`whirlrom.studies.maps.critical`.
+
+    Mode names are CoupledSystem's (whirl sense of the hub rotation on pylon structures,
+    else the dominant structural DOF with ``' (aperiodic)'`` for real eigenvalues, then the hub
+    model's mode namer, e.g. ``'regressive flap'``), except that a mode counted for its
+    instability alone that CoupledSystem would call ``'propeller'`` is named as
+    CoupledSystem names a structure-dominated mode (e.g. ``'backward whirl'``): the same
+    mode then has the same name in the ROM and the exact map.
+
+    Parameters
     ----------
     method : str
         Method that located the crossings (``'rom'``, ``'exact'``, ``'houbolt_reed'``,
@@ -83,16 +101,15 @@ class StabilityMap:
     y : ndarray, shape (ny,)
         Second-axis grid.
     damping : ndarray, shape (ny, nx)
-        Least damping ratio ``-Re lambda / |lambda|`` of the structure-dominated modes
-        (aperiodic divergence included, as -1); an unstable mode counts whatever its
-        structural share, so that negative means: the coupled system is unstable. NaN where a
-        point failed.
+        Least damping ratio ``-Re lambda / |lambda|`` of the modes that count (above; an
+        aperiodic divergence counts as -1); negative: the coupled system is unstable. NaN
+        where a point failed.
     frequency_hz : ndarray, shape (ny, nx)
-        Frequency of that critical mode, Hz.
+        Damped frequency ``|Im lambda| / (2 pi)`` of that critical mode, Hz.
     eigenvalue : ndarray, complex, shape (ny, nx)
         Its eigenvalue, 1/s.
     mode : ndarray of str, shape (ny, nx)
-        Its name (``''`` where a point failed).
+        Its name (above; ``''`` where a point failed).
     crossings : tuple of GridCrossing
         Boundary points on the grid lines, located by root finding along each line.
     boundary : tuple of ndarray, shape (n, 2)
@@ -169,12 +186,6 @@ class StabilityMap:
         set_(self, "evaluations", FrozenDict({k: int(n) for k, n in self.evaluations.items()}))
         set_(self, "damping_method", self.damping_method or self.method)
 
-    def __reduce__(self):
-        # through the constructor, so that an unpickled map (e.g. from a worker) is read-only too
-        from dataclasses import fields
-
-        return (_rebuild, (type(self), {f.name: getattr(self, f.name) for f in fields(self)}))
-
     # ---- derived -------------------------------------------------------------------------
     @property
     def shape(self) -> tuple[int, int]:
@@ -188,9 +199,9 @@ class StabilityMap:
 
     @property
     def stable(self) -> np.ndarray:
-        """Boolean ``(ny, nx)``: damping >= 0 (False where a point failed)."""
+        """Boolean ``(ny, nx)``: damping >= 0 (False where a point failed), read-only."""
         with np.errstate(invalid="ignore"):
-            return np.isfinite(self.damping) & (self.damping >= 0.0)
+            return v.frozen_array(np.isfinite(self.damping) & (self.damping >= 0.0), bool, copy=False)
 
     def crossings_along(self, along: str, line: int) -> np.ndarray:
         """Coordinates of the crossings on one grid line, ascending.
@@ -203,7 +214,8 @@ class StabilityMap:
             Row or column index.
         """
         v.choice("along", along, ("x", "y"))
-        return np.sort([c.coordinate for c in self.crossings if c.along == along and c.line == line])
+        return v.frozen_array(np.sort([c.coordinate for c in self.crossings
+                                       if c.along == along and c.line == line]), copy=False)
 
     def _edge_crossings(self):
         ny, nx = self.shape

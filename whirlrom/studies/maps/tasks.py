@@ -57,7 +57,7 @@ def evaluator_for(spec: MapSpec, context=None) -> MapEvaluator:
 class GridTask:
     """Solve a block of grid points of a map.
 
-    Attributes
+    Parameters
     ----------
     spec : MapSpec
         The map.
@@ -86,7 +86,7 @@ class GridTask:
 class CrossingTask:
     """Locate the boundary crossings on the grid edges ``segments`` (one grid line).
 
-    Attributes
+    Parameters
     ----------
     spec : MapSpec
         The map (its method does the root finding).
