@@ -1,5 +1,6 @@
 """Stability maps over structural and operating parameters (the transfer-matrix method's
-parameter studies): :func:`stability_map` and its result :class:`StabilityMap`."""
+parameter studies): :func:`stability_map` and its result :class:`StabilityMap`
+(``docs/maps.md``)."""
 
 from __future__ import annotations
 

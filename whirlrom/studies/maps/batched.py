@@ -87,12 +87,24 @@ class CoupledBlocks:
         return bool(self.n_x and np.any(self.BP[2]))
 
     def Bq(self, k=slice(None)) -> np.ndarray:
-        """``B0 Phi_in + B2 Phi_in Aq`` of the points ``k`` (slice or index array)."""
+        """``B0 Phi_in + B2 Phi_in Aq`` of the points ``k``.
+
+        Parameters
+        ----------
+        k : slice or ndarray of int
+            Points (all by default).
+        """
         out = self.BP[0][k]
         return out + self.BP[2][k] @ self.Aq[k] if self.has_b2 else out
 
     def Bv(self, k=slice(None)) -> np.ndarray:
-        """``B1 Phi_in + B2 Phi_in Av`` of the points ``k`` (slice or index array)."""
+        """``B1 Phi_in + B2 Phi_in Av`` of the points ``k``.
+
+        Parameters
+        ----------
+        k : slice or ndarray of int
+            Points (all by default).
+        """
         out = self.BP[1][k]
         return out + self.BP[2][k] @ self.Av[k] if self.has_b2 else out
 

@@ -13,7 +13,7 @@ Crossings are joined into polylines by marching squares on the sign of the dampi
 nodes. A cell with four crossings (a saddle) is resolved deterministically by the asymptotic
 decider: the sign of the bilinear interpolant at its saddle point says whether the unstable or
 the stable corners are connected through the cell. Polylines are oriented with the unstable side
-on their left.
+on their left (``docs/maps.md#the-boundary-marching-squares``).
 """
 
 from __future__ import annotations

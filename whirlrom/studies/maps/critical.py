@@ -24,7 +24,8 @@ would call the whirl mode of a ROM map by another name than the exact map does.
 
 :func:`critical_of_modes` applies the rules to any solver's :class:`~whirlrom.modes.Modes`
 (pk, Floquet); the batched eigenproblems of :mod:`whirlrom.studies.maps.batched` apply the
-same rules vectorised and name their modes with :func:`name_counted_modes`.
+same rules vectorised and name their modes with :func:`name_counted_modes`
+(``docs/maps.md#which-modes-count``).
 """
 
 from __future__ import annotations

@@ -225,13 +225,24 @@ class MapEvaluator:
 
     # ---- models ----------------------------------------------------------------------
     def operating_point(self, values: Mapping[str, float]):
-        """The operating point of a point's parameter ``values`` (mapping name -> value)."""
+        """The operating point of a map point.
+
+        Parameters
+        ----------
+        values : Mapping of str -> float
+            The point's parameter values by name.
+        """
         return operating_point_at(self.spec.case, values, self.spec.nominal_rotor_speed)
 
     def structure(self, values: Mapping[str, float]):
-        """The structure of a point's parameter ``values`` (mapping name -> value); with the
-        blades' rigid-body inertia for ``houbolt_reed`` (the derivatives carry no blade
-        inertia)."""
+        """The structure of a map point; with the blades' rigid-body inertia for
+        ``houbolt_reed`` (the derivatives carry no blade inertia).
+
+        Parameters
+        ----------
+        values : Mapping of str -> float
+            The point's parameter values by name.
+        """
         case = self.spec.case
         st = structure_at(case, {k: values[k] for k in self.structural_names})
         if self.spec.method == "houbolt_reed" and case.propeller.has_mass:
@@ -244,7 +255,13 @@ class MapEvaluator:
         return tuple(float(values[k]) for k in self.structural_names)
 
     def matrices(self, values: Mapping[str, float]) -> _Matrices:
-        """Structure matrices of a point's parameter ``values`` (cached by the structural ones)."""
+        """Structure matrices of a map point (cached by its structural parameter values).
+
+        Parameters
+        ----------
+        values : Mapping of str -> float
+            The point's parameter values by name.
+        """
         key = self._struct_key(values)
         if key not in self._mats:
             self._mats[key] = _matrices_of(self.structure(values))
