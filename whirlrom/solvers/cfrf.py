@@ -18,6 +18,7 @@ import logging
 import numpy as np
 
 from .. import _validation as v
+from .._threads import blas_confined
 from ..modes import Modes
 from ..propeller import OperatingPoint
 from .generalised_aero import GeneralisedAero, StructuralMatrices, operating_point_of
@@ -65,6 +66,7 @@ def coupled_frf(structure, spectra, op: OperatingPoint | None = None, omega=None
     return w, np.linalg.inv(Z)
 
 
+@blas_confined
 def cfrf_modes(
     structure,
     spectra,

@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from .. import _validation as v
+from .._threads import blas_confined
 from ..modes import Modes
 from ..propeller import OperatingPoint
 
@@ -28,6 +29,7 @@ __all__ = ["floquet_analysis"]
 log = logging.getLogger(__name__)
 
 
+@blas_confined
 def floquet_analysis(
     coupled,
     op: OperatingPoint,

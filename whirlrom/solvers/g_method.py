@@ -37,6 +37,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import _validation as v
+from .._threads import blas_confined
 from ..modes import Modes
 from ..propeller import OperatingPoint
 from ..structure import check_structure
@@ -78,6 +79,7 @@ class _GCompanion(StructuralMatrices):
         return lam, V[:, : self.n, :]
 
 
+@blas_confined
 def g_method(structure, spectra, op: OperatingPoint | None = None, *, omega=None,
              weight: float = 1.0,
              xtol: float = 1e-12, refine: bool = True) -> Modes:

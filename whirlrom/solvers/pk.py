@@ -30,6 +30,7 @@ import numpy as np
 import scipy.linalg
 
 from .. import _validation as v
+from .._threads import blas_confined
 from ..coupling.coupled_system import label_modes, participation, whirl_ratio
 from ..modes import Modes
 from ..propeller import OperatingPoint
@@ -164,6 +165,7 @@ def _iterate_mode(
     return p, u, max_iter, False, "max_iter"
 
 
+@blas_confined
 def pk_solve(
     structure,
     spectra,

@@ -43,6 +43,7 @@ from scipy.optimize import brentq
 
 from .. import _eigen
 from .. import _validation as v
+from .._threads import blas_confined
 from ..modes import Modes
 from ..warnings import WhirlromWarning
 from .case import WhirlCase
@@ -453,6 +454,7 @@ def _assign(ref, ref_shapes, ref_labels, c: Modes) -> np.ndarray:
     return order
 
 
+@blas_confined
 def flutter_sweep(
     case: WhirlCase,
     method: str = "rom",
