@@ -350,9 +350,11 @@ def test_houbolt_reed_defaults_to_theodorsen_with_wagner_aerodynamics(rigid):
 def test_failing_points_are_nan_and_reported():
     # Houbolt-Reed derivatives need airspeed > 0: the V = 0 row fails, the rest is kept
     case = ref.case("rigid")
-    with pytest.warns(whirlrom.warnings.WhirlromWarning, match="failed"):
+    with pytest.warns(whirlrom.warnings.WhirlromWarning, match="failed") as rec:
         m = stability_map(case, pitch_frequency_hz=F_GRID, airspeed=np.array([0.0, 60.0, 100.0]),
                           method="houbolt_reed")
+    # the warning points at the caller's line (past the BLAS-confinement wrapper)
+    assert [r.filename for r in rec if "failed" in str(r.message)] == [__file__]
     assert np.all(np.isnan(m.damping[0])) and np.all(np.isfinite(m.damping[1:]))
     assert len(m.failures) == F_GRID.size and "airspeed" in m.failures[0][2]
 

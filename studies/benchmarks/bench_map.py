@@ -162,4 +162,7 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
+    from whirlrom import limit_blas_threads
+
+    limit_blas_threads(1)  # the limit and the maps with the same BLAS threads (maps confine themselves)
     main()

@@ -14,6 +14,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ... import _validation as v
+from ..._threads import blas_confined
 from ...warnings import WhirlromWarning
 from ..case import WhirlCase
 from .boundary import grid_segments, trace_boundary
@@ -87,6 +88,7 @@ def _xtol(segments, rtol: float) -> np.ndarray:
     return np.array([rtol * (max(abs(s.a), abs(s.b)) or abs(s.b - s.a)) for s in segments])
 
 
+@blas_confined
 def stability_map(
     case: WhirlCase,
     *,
@@ -277,7 +279,7 @@ def stability_map(
             f"stability map ({method}) of {case.name or 'case'}: {len(failures)} point(s) or "
             f"crossing(s) failed and were left out (first at ({failures[0][0]:.6g}, "
             f"{failures[0][1]:.6g}): {failures[0][2]})",
-            WhirlromWarning, stacklevel=2,
+            WhirlromWarning, stacklevel=3,  # the caller, past the blas_confined wrapper
         )
     return StabilityMap(
         method=method, case_name=case.name, x_name=x_name, y_name=y_name,

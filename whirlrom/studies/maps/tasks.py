@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..._threads import blas_confined
 from .boundary import Segment, SegmentRoot, locate_roots
 from .points import MapEvaluator, MapSpec, PointValues
 
@@ -120,8 +121,10 @@ class CrossingTask:
         return run_crossing_tasks([self], evaluator)[0]
 
 
+@blas_confined
 def run_task(task, evaluator: MapEvaluator | None = None):
-    """Run a :class:`GridTask` or :class:`CrossingTask` (e.g. in a worker process).
+    """Run a :class:`GridTask` or :class:`CrossingTask` (e.g. in a worker process), with
+    whirlrom's BLAS thread limit (:func:`whirlrom.limit_blas_threads`).
 
     Parameters
     ----------
