@@ -5,6 +5,7 @@
 ``whirlrom plot-spectra``  amplitude/phase figure of one or more spectrum files
 ``whirlrom fit``           ROM of a spectrum file -> .h5, with a fit report
 ``whirlrom sweep``         rotor-speed sweep and flutter points of a TOML definition -> .h5
+``whirlrom map``           stability map of a TOML definition ([map] table) -> .h5 [and figure]
 ``whirlrom report``        readable summary of any whirlrom result file
 
 Run definitions are TOML files (docs/configuration.md). Every command reads and checks its
@@ -48,6 +49,7 @@ def _common() -> argparse.ArgumentParser:
     common.add_argument("-q", "--quiet", action="store_true",
                         help="no progress bars or stage messages (bars are off anyway when stderr "
                              "is not a terminal)")
+    common.add_argument("--no-progress", action="store_true", help="as --quiet")
     common.add_argument("-v", "--verbose", action="store_true", help="log progress details, "
                         "tracebacks of failures")
     return common
@@ -76,7 +78,6 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", parents=[common], help="run the reference case end to end")
     demo.add_argument("--out", default="whirlrom-demo", help="output folder (default: whirlrom-demo)")
     demo.add_argument("--quick", action="store_true", help="coarse sweeps, no harmonic samples (smoke test)")
-    demo.add_argument("--no-progress", action="store_true", help="no progress bars (as --quiet)")
     demo.set_defaults(func=commands.demo)
 
     ident = sub.add_parser("identify", parents=[common],
@@ -134,6 +135,13 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--method", default=None,
                        help="sweep method, overriding [sweep] method/methods")
     sweep.set_defaults(func=commands.sweep)
+
+    smap = sub.add_parser("map", parents=[common],
+                          help="stability map of a TOML definition with a [map] table")
+    smap.add_argument("config", help="TOML run definition with [map] (and [structure], or reference = ...)")
+    smap.add_argument("-o", "--output", default="map.h5", help="map file .h5 (default: map.h5)")
+    smap.add_argument("--plot", default=None, help="also draw the map into this figure file")
+    smap.set_defaults(func=commands.stability_map)
 
     rep = sub.add_parser("report", parents=[common], help="readable summary of whirlrom result files")
     rep.add_argument("files", nargs="+", help="whirlrom .h5 files (spectra, ROMs, sweeps, maps, ...)")

@@ -19,7 +19,7 @@ import numpy as np
 from .. import _interrupts
 from .output import OutputSet, UsageError, check_output, check_output_dir, note, progress_wanted, save_figure
 
-__all__ = ["usage", "demo", "identify", "plot_spectra", "fit", "sweep", "sweep_outputs"]
+__all__ = ["usage", "demo", "identify", "plot_spectra", "fit", "sweep", "sweep_outputs", "stability_map"]
 
 
 @contextlib.contextmanager
@@ -393,3 +393,52 @@ def _reference_speeds(cfg):
     from .. import reference as ref
 
     return ref.case(cfg.reference).rotor_speeds
+
+
+# ---------------------------------------------------------------------------------------------
+# map
+# ---------------------------------------------------------------------------------------------
+def stability_map(args) -> int:
+    """``whirlrom map``: a stability map of the file's case over the ``[map]`` axes.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``config``, ``output``, ``plot``, ``quiet``.
+    """
+    from ..studies.maps import stability_map as map_fn
+
+    quiet = _quiet(args)
+    with usage():
+        from ..config import load_config
+
+        cfg = load_config(args.config)
+        if cfg.map is None:
+            raise UsageError(f"{args.config}: needs a [map] table (method, x, y); see docs/configuration.md")
+        out = check_output(args.output, "-o/--output", (".h5",))
+        figure = check_output(args.plot, "--plot") if args.plot else None
+        if figure is not None and figure.resolve() == out.resolve():
+            raise UsageError("--plot and -o/--output name the same file")
+        mc = cfg.map
+        case = mc.case()
+    note("map", f"{case.name}: {mc.method} map over {mc.x.name} ({len(mc.x.values)}) x {mc.y.name} "
+         f"({len(mc.y.values)})" + (f", fixed {mc.fixed}" if mc.fixed else ""), quiet=quiet)
+    kw = {"bracket": mc.bracket} if mc.bracket is not None else {}
+    m = map_fn(case, method=mc.method, parameters=mc.parameters(), options=mc.options or None, rtol=mc.rtol,
+               progress=progress_wanted(quiet), **kw)
+    _interrupts.raise_if_interrupted()
+    with OutputSet() as files:
+        m.save(files.path(out))
+        if figure is not None:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            from ..studies.map_figures import plot_stability_map
+
+            save_figure(plot_stability_map(m, title=case.name), files.path(figure), dpi=150)
+        _interrupts.raise_if_interrupted()
+    print(m.summary())
+    print(f"written to {out.resolve()}")
+    if figure is not None:
+        print(f"figure: {figure.resolve()}")
+    return 0

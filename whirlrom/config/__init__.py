@@ -40,16 +40,21 @@ from __future__ import annotations
 
 from .docs import schema_markdown
 from .errors import ConfigError, ConfigTypeError
+from .maps import MapAxisConfig, MapConfig, load_map_config, read_map_table
 from .reader import RunConfig, SweepConfig, load_config, parse_config
 from .schema import SCHEMA
 
 __all__ = [
     "ConfigError",
     "ConfigTypeError",
+    "MapAxisConfig",
+    "MapConfig",
     "RunConfig",
     "SweepConfig",
     "SCHEMA",
     "load_config",
+    "load_map_config",
     "parse_config",
+    "read_map_table",
     "schema_markdown",
 ]

@@ -145,6 +145,7 @@ class RunConfig:
             n_frequencies=self.n_frequencies,
             fit_options={"tol": self.fit_tol},
             name=self.name,
+            nominal_rotor_speed=self.operating_point.rotor_speed,
         )
 
 
@@ -426,6 +427,22 @@ def parse_config(text: str, source: str = "<string>", *, directory=None) -> RunC
                         "structure the propeller is coupled with", table_path=table_name)
     if sweep is not None or "map" in sections:
         _ = cfg.advance_ratio  # checked now, before any work
+    if "map" in sections:
+        from dataclasses import replace
+
+        from .maps import build_map
+
+        opsec = sections.get("operating_point")
+        given = {}
+        if opsec is not None:
+            if "rpm" in opsec or "rotor_speed" in opsec:
+                given["rotor_speed"] = op.rotor_speed
+            for k in ("airspeed", "density"):
+                if k in opsec:
+                    given[k] = getattr(op, k)
+        with b.building("map"):
+            map_cfg = build_map(sections["map"], src, cfg.case(), given)
+        cfg = replace(cfg, map=replace(map_cfg, run=cfg))
     return cfg
 
 
