@@ -18,13 +18,8 @@ __all__ = ["UsageError", "OutputSet", "check_output", "check_output_dir", "figur
 
 
 class UsageError(ValueError):
-    """A command-line argument is not valid (exit status 2).
-
-    Parameters
-    ----------
-    message : str
-        What is wrong, naming the argument.
-    """
+    """A command-line argument, input file or output path is not valid (exit status 2); the
+    message names the argument and says what would be valid."""
 
 
 def figure_formats() -> tuple[str, ...]:

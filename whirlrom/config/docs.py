@@ -62,7 +62,7 @@ _INTRO = """\
 
 whirlrom's command line (`whirlrom identify`, `sweep`, `map`) reads a run definition from a
 TOML file. A file describes either the **reference case** (`reference = "rigid"`, see
-[conventions](conventions.md#the-reference-case)) with optional overrides, or a **propeller
+[conventions](conventions.md#reference-case)) with optional overrides, or a **propeller
 of its own** with its flight condition, the structure it is coupled with and the studies to
 run. In Python the same file is read by `whirlrom.config.load_config(path)`, which returns a
 `RunConfig` (`.propeller`, `.operating_point`, `.structure`, `.sweep`, `.case()`).

@@ -102,7 +102,6 @@ def _save_figure(fig, path: Path) -> None:
         raise
 
 
-@_interrupts.recording()
 def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_METHODS) -> DemoResult:
     """Run the reference case end to end and write the results to ``out_dir``.
 
@@ -126,6 +125,11 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
     KeyboardInterrupt
         After writing the summary of an interrupted run (``complete`` false).
     """
+    with _interrupts.recording():  # a SIGINT swallowed by compiled code still stops the demo
+        return _run_demo(out_dir, quick, progress, methods)
+
+
+def _run_demo(out_dir, quick, progress, methods) -> DemoResult:
     import matplotlib
 
     matplotlib.use("Agg")

@@ -455,7 +455,6 @@ def _assign(ref, ref_shapes, ref_labels, c: Modes) -> np.ndarray:
 
 
 @blas_confined
-@_interrupts.recording()
 def flutter_sweep(
     case: WhirlCase,
     method: str = "rom",

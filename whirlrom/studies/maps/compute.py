@@ -13,7 +13,6 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ... import _interrupts
 from ... import _validation as v
 from ..._threads import blas_confined
 from ...warnings import WhirlromWarning
@@ -90,7 +89,6 @@ def _xtol(segments, rtol: float) -> np.ndarray:
 
 
 @blas_confined
-@_interrupts.recording()
 def stability_map(
     case: WhirlCase,
     *,
