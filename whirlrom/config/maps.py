@@ -108,6 +108,10 @@ def build_map(sec: Section, src: Source, case, op_given: dict) -> MapConfig:
     if xn == yn:
         raise src.error(("map", "y", "name"), f"x and y are both {xn!r}; a map needs two parameters")
     fixed = dict(sec.get("fixed", {}))
+    for k in fixed:
+        if k in (xn, yn):
+            raise src.error(("map", "fixed", k), f"{k} is a map axis and cannot also be held fixed",
+                            table_path="map")
     options = {}
     if "theodorsen" in sec:
         if method != "houbolt_reed":
@@ -132,9 +136,17 @@ def build_map(sec: Section, src: Source, case, op_given: dict) -> MapConfig:
                 where = path if path[-1] != "fixed" else path + (name,)
                 raise src.error(where, str(exc), table_path="map") from None
     try:
-        check_parameters(case, [xn, yn, *fixed])
+        params = check_parameters(case, [xn, yn, *fixed])
     except ValueError as exc:
         raise src.error(("map",), str(exc), table_path="map") from None
+    checks = [(("map", "x", "values"), xn, xv), (("map", "y", "values"), yn, yv)]
+    checks += [(("map", "fixed", k) if k in sec.get("fixed", {}) else ("operating_point", k), k, [val])
+               for k, val in fixed.items()]
+    for where, name, values in checks:
+        try:
+            params[name].check(values)
+        except ValueError as exc:
+            raise src.error(where, str(exc), table_path=where[0]) from None
     return MapConfig(method=method, x=MapAxisConfig(xn, tuple(xv)), y=MapAxisConfig(yn, tuple(yv)),
                      fixed=fixed, options=options, bracket=bracket, rtol=sec.get("rtol"))
 

@@ -425,8 +425,13 @@ def parse_config(text: str, source: str = "<string>", *, directory=None) -> RunC
         table_name = "sweep" if sweep is not None else "map"
         raise src.error((table_name,), "needs a [structure] table (kind = \"pylon\" or \"modal\"): the "
                         "structure the propeller is coupled with", table_path=table_name)
-    if sweep is not None or "map" in sections:
-        _ = cfg.advance_ratio  # checked now, before any work
+    if (sweep is not None or "map" in sections) and not (op.airspeed > 0 and op.rotor_speed > 0):
+        given = sections.get("operating_point") or ()
+        bad = "airspeed" if not op.airspeed > 0 else ("rpm" if "rpm" in given else "rotor_speed")
+        raise src.error(("operating_point", bad), "sweeps and maps hold the advance ratio V / (Omega R) of "
+                        "the operating point, which needs airspeed > 0 and a rotor speed > 0; got "
+                        f"airspeed = {op.airspeed:g} m/s, rotor speed = {op.rotor_speed:g} rad/s",
+                        table_path="operating_point")
     if "map" in sections:
         from dataclasses import replace
 
