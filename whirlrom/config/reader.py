@@ -233,9 +233,10 @@ class _Builder:
                 return OperatingPoint(airspeed=sec.get("airspeed"), rotor_speed=om, density=density)
         nominal = ref.operating_point(density=density)
         if om is None:
-            om = nominal.rotor_speed
-        # without an airspeed the reference stays on its constant-advance-ratio line
-        airspeed = sec.get("airspeed", ref.ADVANCE_RATIO * om * ref.TIP_RADIUS)
+            om, on_line = nominal.rotor_speed, nominal.airspeed
+        else:  # without an airspeed the reference stays on its constant-advance-ratio line
+            on_line = ref.ADVANCE_RATIO * om * ref.TIP_RADIUS
+        airspeed = sec.get("airspeed", on_line)
         with self.building("operating_point"):
             return OperatingPoint(airspeed=airspeed, rotor_speed=om, density=density)
 
