@@ -58,7 +58,6 @@ MAX_MODULE_LINES = 900
 
 PENDING_SPLITS: frozenset[str] = frozenset({
     # modules over MAX_MODULE_LINES whose split is scheduled on another branch; only shrinks
-    "whirlrom.rational.rom",  # 1,253 lines: split after the LTI/mode-type changes land
 })
 
 PENDING_MOVES: frozenset[tuple[str, str]] = frozenset({
