@@ -38,7 +38,7 @@ class Propeller:
     """Geometry, aerodynamics and blade model of an isolated propeller.
 
     The blade is cut into ``n_strips`` equal-width strips from ``hub_radius`` to ``tip_radius``,
-    each evaluated at its midpoint (DESIGN.md section 2).
+    each evaluated at its midpoint (``docs/conventions.md#blade-azimuth-and-section-geometry``).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""The reference case of DESIGN.md section 3 ("simple model"): one definition for examples,
+"""The reference case (``docs/conventions.md#reference-case``): one definition for examples,
 tests and studies.
 
 Values are exactly those of the design table: 3 blades, 8 strips, R = 1 m, r_h = 0.2 m,
@@ -156,7 +156,7 @@ def pylon(blade: str = "rigid", damping_ratio: float = 0.0):
         Blade model of the propeller this pylon is to be coupled with.
     damping_ratio : float
         Viscous damping ratio of both pylon DOFs at their uncoupled frequency (default 0:
-        no structural damping, as in DESIGN.md).
+        no structural damping, as in ``docs/conventions.md#reference-case``).
     """
     from .structure import Pylon2DOF
 

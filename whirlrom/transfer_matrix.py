@@ -2,11 +2,11 @@
 
 A :class:`TransferMatrix` holds ``H[k, i, j] = dF_i / dX_j`` at angular frequencies
 ``omega[k]`` (rad/s) with the load labels of its rows and the hub-DOF labels of its columns
-(DESIGN.md section 2), the operating point it belongs to and a provenance record (what model,
-which method, which settings, which whirlrom version). It is what identification produces,
-what fitting consumes, what the pk/g-methods interpolate (:meth:`TransferMatrix.transfer`),
-and what tests compare
-(:meth:`TransferMatrix.relative_error`, the metric of DESIGN.md section 5, rung 3).
+(``docs/conventions.md#transfer-arrays``), the operating point it belongs to and a provenance
+record (what model, which method, which settings, which whirlrom version). It is what
+identification produces, what fitting consumes, what the pk/g-methods interpolate
+(:meth:`TransferMatrix.transfer`), and what tests compare
+(:meth:`TransferMatrix.relative_error`, the metric of ``docs/verification.md#accuracy-measure``).
 
 Interpolation
 -------------
@@ -85,7 +85,7 @@ class _EntryErrors:
         i, j = np.unravel_index(int(np.argmax(self.relative)), self.relative.shape)
         return (self.outputs[i], self.inputs[j])
 
-    def entry(self, output: str, input: str) -> float:  # noqa: A002 - label name as in DESIGN
+    def entry(self, output: str, input: str) -> float:  # noqa: A002 - label name as in docs/conventions.md#labels
         """Relative error of entry ``output / input``.
 
         Parameters
@@ -127,7 +127,7 @@ class _EntryErrors:
 
 @dataclass(frozen=True, eq=False, repr=False)
 class SpectrumError(_EntryErrors):
-    """Per-entry error of one spectrum against a reference (DESIGN.md section 5, rung 3).
+    """Per-entry error of one spectrum against a reference (``docs/verification.md#accuracy-measure``).
 
     ``relative[i, j] = max_k |H_a - H_b| / max_k |H_b|`` over the common frequency grid,
     where ``H_b`` is the reference. An entry whose reference is identically zero has relative
@@ -637,7 +637,8 @@ class TransferMatrix:
 
     # ---- comparison --------------------------------------------------------------------
     def relative_error(self, other: TransferMatrix, *, omega=None) -> SpectrumError:
-        """Per-entry error of ``self`` against the reference ``other`` (DESIGN.md section 5).
+        """Per-entry error of ``self`` against the reference ``other``
+        (``docs/verification.md#accuracy-measure``).
 
         ``e[i, j] = max_k |H_self - H_other| / max_k |H_other|``, entries matched by label
         (``other`` must contain all of ``self``'s labels; it may have more).

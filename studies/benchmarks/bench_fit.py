@@ -20,8 +20,8 @@ the same number of poles (scikit-rf also the true split into real and complex st
 where known); scikit-rf cannot fit an s^2 term, so it gets ``fit_proportional=True``
 (D0 + D1 s). Reported: median wall time of ``--repeat`` runs (same process, the two methods
 alternating so that both see the same machine load), the worst per-entry max-relative error
-``max_k |err_ij| / max_k |F_ij|`` (DESIGN.md section 5) and the relative Frobenius error, both
-computed here from each model's own evaluation, and the speed ratio skrf / whirlrom.
+``max_k |err_ij| / max_k |F_ij|`` (``docs/verification.md#accuracy-measure``) and the relative
+Frobenius error, both computed here from each model's own evaluation, and the speed ratio skrf / whirlrom.
 
 BLAS runs single-threaded (set before numpy is imported) so that the medians on the shared
 2-core machine measure the algorithms, not OpenBLAS thread contention; override with

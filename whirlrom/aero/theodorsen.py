@@ -18,7 +18,7 @@ with ``C(0) = 1`` and ``C(inf) = 1/2``. Tabulated values (Bisplinghoff, Ashley &
 ``k = 1: F = 0.5394, G = -0.1003``.
 
 R. T. Jones's approximation of Wagner's indicial function (the form used by the propeller
-model, DESIGN.md section 4)::
+model, ``docs/propeller_model.md#aerodynamics``)::
 
     phi(tau) = 1 - A1 exp(-b1 tau) - A2 exp(-b2 tau),  (A1, A2, b1, b2) = (0.165, 0.335, 0.0455, 0.3)
 
@@ -153,7 +153,7 @@ def jones_lift_deficiency(k) -> np.ndarray | complex:
 
     ``C_J(k) = 1 - A1 i k / (i k + b1) - A2 i k / (i k + b2)`` with
     ``(A1, A2, b1, b2) = (0.165, 0.335, 0.0455, 0.3)``: the lift deficiency of the Wagner lag
-    states of DESIGN.md section 4, an approximation of :func:`theodorsen` to about 1-2 %.
+    states of ``docs/propeller_model.md#aerodynamics``, an approximation of :func:`theodorsen` to about 1-2 %.
 
     Parameters
     ----------

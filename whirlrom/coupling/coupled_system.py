@@ -1,4 +1,5 @@
-"""Structure + propeller hub model: the ROM-augmented standard eigenproblem (DESIGN.md Eq. 3).
+"""Structure + propeller hub model: the ROM-augmented standard eigenproblem
+(``docs/coupling.md#the-rom-augmented-eigenproblem``).
 
 The structure obeys ``M q'' + (D + G(Omega)) q' + K q = Phi^T F`` with hub motion
 ``X = Phi q``; the propeller (exact linearisation, fitted ROM or Houbolt-Reed derivatives) is a

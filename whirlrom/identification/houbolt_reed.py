@@ -10,8 +10,8 @@ Assumptions
 -----------
 Rigid blades (any blade model of the :class:`~whirlrom.Propeller` is treated as rigid and
 massless: only geometry and aerodynamics are used, no inertial loads), quasi-steady strip
-theory with the reference aerodynamic model of DESIGN.md section 4 (angle of attack from the
-relative velocity at the strip's reference point, lift ``1/2 rho W^2 c a alpha`` normal to the
+theory with the reference aerodynamic model of ``docs/propeller_model.md#aerodynamics`` (angle of
+attack from the relative velocity at the strip's reference point, lift ``1/2 rho W^2 c a alpha`` normal to the
 relative wind, no pitch-rate or apparent-mass terms), no induced inflow, no profile drag, and
 the *windmilling* trim: zero incidence and zero steady load on every strip. Only perturbation
 loads appear; the steady-load (thrust-tilt) terms are absent because there is no steady load.
@@ -19,11 +19,12 @@ For ``N >= 3`` blades the sum over blades is time-invariant.
 
 Derivation
 ----------
-Hub frame of DESIGN.md section 2 (``x`` forward along the spin axis, ``y`` starboard, ``z``
-down, spin ``+Omega`` about ``+x``). Blade ``k`` has azimuth ``a_k = Omega t + 2 pi k / N``,
-span ``e_r = (0, cos a, sin a)``, motion direction ``e_t = x × e_r = (0, -sin a, cos a)``
-(and ``e_r × e_t = x``). Hub motion: translation ``X_h = (x, y, z)``, small rotation
-``Theta = (phi, theta, psi)``. To first order the strip at radius ``r`` has
+Hub frame of ``docs/conventions.md#hub-frame-and-rotation`` (``x`` forward along the spin axis,
+``y`` starboard, ``z`` down, spin ``+Omega`` about ``+x``). Blade ``k`` has azimuth
+``a_k = Omega t + 2 pi k / N``, span ``e_r = (0, cos a, sin a)``, motion direction
+``e_t = x × e_r = (0, -sin a, cos a)`` (and ``e_r × e_t = x``). Hub motion: translation
+``X_h = (x, y, z)``, small rotation ``Theta = (phi, theta, psi)``. To first order the strip at
+radius ``r`` has
 
 - velocity relative to the air ``v = V x + X_h' + Theta' × r e_r + Omega r (e_t + Theta × e_t)``
   (the free stream ``-V x`` does not turn with the hub);

@@ -1,4 +1,6 @@
-"""Karpel's minimum-state rational approximation (METHODS.md section 2).
+"""Karpel's minimum-state rational approximation.
+
+See ``docs/rational.md#roger-and-minimum-state-approximations``.
 
 Form, in dimensional ``s`` with a reference time scale ``tau`` and ``p = s tau``::
 

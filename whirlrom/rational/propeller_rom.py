@@ -1,7 +1,7 @@
 """The reduced-order model as a value: :class:`PropellerROM`, its pole table and its file.
 
 A :class:`PropellerROM` is the real state-space model of the isolated propeller's hub loads
-(DESIGN.md section 1, step 4)::
+(``docs/rational.md#reduced-order-model``)::
 
     F = (D0 + D1 s + D2 s^2) X + C x_a,        x_a' = A x_a + B X
 

@@ -1,4 +1,6 @@
-"""Roger's rational function approximation of tabulated transfer matrices (METHODS.md section 2).
+"""Roger's rational function approximation of tabulated transfer matrices.
+
+See ``docs/rational.md#roger-and-minimum-state-approximations``.
 
 Form, in dimensional ``s`` (1/s) with a reference time scale ``tau`` (``b/V``; default 1 s, in
 which case the lag roots are in 1/s) and ``p = s tau``::

@@ -2,7 +2,7 @@
 
 :func:`fit_rom` turns a sampled hub transfer matrix (:class:`~whirlrom.transfer_matrix.TransferMatrix`,
 from pulse identification or any other source) into a :class:`PropellerROM`, the real
-state-space model (DESIGN.md section 1, step 4)::
+state-space model (``docs/rational.md#reduced-order-model``)::
 
     F = (D0 + D1 s + D2 s^2) X + C x_a,        x_a' = A x_a + B X
 
@@ -75,7 +75,7 @@ METHODS = ("vf", "roger", "minimum-state")
 
 DEFAULT_TOL = 1e-4
 """Default target of the per-entry relative error of :func:`fit_rom` on the fitted samples
-(a tenth of the 1e-3 ROM rung of DESIGN.md section 5, so that pulse-identified spectra, which
+(a tenth of the 1e-3 of rung 4, ``docs/verification.md#the-ladder``, so that pulse-identified spectra, which
 are themselves ~1e-4 from the exact ones, give ROMs within 1e-3 of the exact spectra)."""
 
 # Automatic order: stop after this many orders without a 10 % improvement of the best error.
@@ -84,7 +84,8 @@ _MAX_LAGS = {"roger": 8, "minimum-state": 16}
 
 
 def _default_lags(n: int, omega_max: float, time_scale: float) -> np.ndarray:
-    # beta_j = 1.7 k_max (j / (n + 1))^2 (METHODS.md section 2), k_max = omega_max * tau
+    # beta_j = 1.7 k_max (j / (n + 1))^2, k_max = omega_max * tau
+    # (docs/rational.md#roger-and-minimum-state-approximations)
     k_max = max(omega_max * time_scale, 1e-12)
     return 1.7 * k_max * (np.arange(1, n + 1) / (n + 1)) ** 2
 
@@ -165,7 +166,7 @@ def fit_rom(
         units); or explicit non-negative weights. The error metric is the same for all.
     stable : bool
         Reflect unstable poles into the left half plane during vector fitting. Off by default
-        (DESIGN.md section 6); a fit with unstable poles gives a
+        (``docs/rational.md#vector-fitting``: unstable poles are kept); a fit with unstable poles gives a
         :class:`~whirlrom.warnings.StabilityWarning` (the ROM then predicts an unstable
         isolated propeller).
     max_poles : int
@@ -180,7 +181,8 @@ def fit_rom(
     lag_poles : array_like of float, optional
         ``'roger'``/``'minimum-state'``: lag roots ``beta_j > 0`` in units of ``1/time_scale``
         (poles ``-beta_j / time_scale``). Default: ``1.7 k_max (j / (n + 1))^2``,
-        ``j = 1..n``, with ``k_max = omega_max * time_scale`` (METHODS.md section 2), i.e.
+        ``j = 1..n``, with ``k_max = omega_max * time_scale``
+        (``docs/rational.md#roger-and-minimum-state-approximations``), i.e.
         quadratically spread over the band up to 1.7 times its top frequency.
     time_scale : float
         ``tau`` (s) of the RFA variable ``p = s tau`` (e.g. ``b/V``), > 0; 1 s by default so

@@ -4,7 +4,7 @@ Model (dimensional ``s``, 1/s)::
 
     F(s) ~ sum_n R_n / (s - a_n) + D0 + D1 s + D2 s^2        (polynomial terms optional)
 
-Algorithm (METHODS.md section 1):
+Algorithm (``docs/rational.md#vector-fitting``):
 
 * pole relocation by relaxed vector fitting (Gustavsen 2006): the scaling function
   ``sigma(s) = sum_n c_n/(s - a_n) + d`` has a free ``d``, fixed by one extra row
@@ -18,7 +18,7 @@ Algorithm (METHODS.md section 1):
   of entries and only the ``(n_poles + 1)`` unknowns of ``sigma`` are solved for jointly;
 * column scaling of every least-squares problem and a frequency normalisation ``s / max|s|``;
 * no pole flipping unless ``stable=True`` (coupled and identified spectra may have unstable
-  poles, DESIGN.md section 6); spurious poles are removed by their contribution and the
+  poles, ``docs/rational.md#vector-fitting``); spurious poles are removed by their contribution and the
   residues refitted with the remaining poles fixed.
 
 The sample points ``s`` need not lie on the imaginary axis: exponentially windowed data sit at
@@ -47,7 +47,7 @@ logger = logging.getLogger(__name__)
 
 DEFAULT_TOL = 1e-3
 """Weighted relative error above which a fit is reported as poor (and the target of
-``n_poles="auto"``); the ROM rung of DESIGN.md section 5 asks for 1e-3."""
+``n_poles="auto"``); the ROM rung (rung 4 of ``docs/verification.md#the-ladder``) asks for 1e-3."""
 
 # Relaxation guard (vectfit3 TOLlow/TOLhigh): sigma's constant d is ~1 at convergence; a value
 # outside [1e-8, 1e8] makes the zeros of sigma meaningless, so d is pinned and re-solved.
@@ -109,7 +109,7 @@ class VectorFitResult(PoleResidueMixin):
     error_per_entry : ndarray, shape (p, m)
         ``||F_fit,ij - F_ij|| / ||F_ij||`` over the samples (unweighted).
     max_error_per_entry : ndarray, shape (p, m)
-        ``max_k |F_fit,ij - F_ij| / max_k |F_ij|`` (the metric of DESIGN.md section 5).
+        ``max_k |F_fit,ij - F_ij| / max_k |F_ij|`` (``docs/verification.md#accuracy-measure``).
     history : tuple of VectorFitIteration
         Relocation steps of the final fit.
     n_iter : int

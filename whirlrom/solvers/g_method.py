@@ -1,6 +1,7 @@
 """g-method (Chen 2000) on tabulated hub spectra, in dimensional form.
 
-Derivation (our own; METHODS.md section 3 gives the non-dimensional form). The flutter
+Derivation (our own, in dimensional form; Chen 2000 writes it non-dimensionally;
+``docs/solvers.md#g-method``). The flutter
 equation is ``[M s^2 + D s + K_c - Q(s)] u = 0`` with ``D = D(Omega)`` (viscous +
 gyroscopic), ``K_c = K (1 + i g sign w)`` (hysteretic damping, frequency independent) and
 ``Q(s) = Phi_out^T H(s) Phi_in``. Write ``s = sigma + i w`` with ``w`` real (a point of the

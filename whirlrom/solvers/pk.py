@@ -1,13 +1,13 @@
 """pk-method on hub spectra or hub models (dimensional form).
 
 The flutter equation of a structure with hub mode shapes ``Phi`` and the propeller's hub
-transfer matrix ``H(s)`` (DESIGN.md Eq. 3) is
+transfer matrix ``H(s)`` (``docs/coupling.md#the-coupling-equation``) is
 
     [M p^2 + D(Omega) p + K (1 + i g) - Q(p)] u = 0,   Q(s) = Phi_out^T H(s) Phi_in.
 
 ``H`` is used only on the imaginary axis (tabulated spectra or any model with ``transfer``,
 :mod:`whirlrom.solvers.generalised_aero`). At a trial frequency ``w`` the pk-method
-(Hassig 1971; METHODS.md section 3) splits ``Q(i w) = Q_R + i Q_I`` and approximates
+(Hassig 1971; ``docs/solvers.md#pk-method``) splits ``Q(i w) = Q_R + i Q_I`` and approximates
 ``Q(p) ~ Q_R + (Q_I / w) p`` (exact at ``p = i w``), which gives the real eigenproblem
 
     [[0, I], [-M^-1 (K - Q_R), -M^-1 (D - Q_I / w + g K / w)]]

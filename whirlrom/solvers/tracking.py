@@ -2,7 +2,7 @@
 
 LAPACK returns eigenvalues in no meaningful order, and modes cross in frequency along a sweep,
 so identity is decided by a one-to-one assignment (``scipy.optimize.linear_sum_assignment``)
-on the cost (METHODS.md section 3)
+on the cost (``docs/solvers.md#mode-tracking``)
 
     cost_ij = |lambda_i^prev - lambda_j| / max(|lambda_i^prev|, |lambda_j|, scale)
               + weight * (1 - MAC(phi_i^prev, phi_j)).

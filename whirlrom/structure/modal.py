@@ -1,6 +1,6 @@
 """General modal structure: mass, damping, stiffness, gyroscopic matrices and hub mode shapes.
 
-The equations of motion of every whirlrom structure are (DESIGN.md Eq. 3)
+The equations of motion of every whirlrom structure are (``docs/coupling.md#the-coupling-equation``)
 
     M q'' + (D + Omega * gyro) q' + K q = Phi^T F,      X = Phi q,
 

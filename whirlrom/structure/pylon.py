@@ -1,4 +1,4 @@
-"""The 2-DOF pitch/yaw pylon of DESIGN.md section 2.
+"""The 2-DOF pitch/yaw pylon (``docs/conventions.md#pylon-model-and-gyroscopic-sign``).
 
 Generalised coordinates ``q = (theta, psi)``: pitch and yaw rotations of a rigid pylon about a
 pivot a distance ``a`` behind the hub. The hub moves by ``y = a psi``, ``z = -a theta`` and

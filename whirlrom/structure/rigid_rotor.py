@@ -10,7 +10,8 @@ N >= 3). At the hub, in the hub frame, the loads of that rigid rotor on the hub 
 
 so the structure gains ``Phi^T M6 Phi`` in its mass and ``Omega Phi^T G6 Phi`` in its damping
 matrix, with ``M6 = diag(M_b, M_b, M_b, J, J/2, J/2)`` and ``G6[theta, psi] = J``,
-``G6[psi, theta] = -J`` (for the pitch/yaw pylon this is DESIGN.md's ``J_p Omega [[0, 1], [-1, 0]]``).
+``G6[psi, theta] = -J`` (for the pitch/yaw pylon this is the ``J_p Omega [[0, 1], [-1, 0]]`` of
+``docs/conventions.md#pylon-model-and-gyroscopic-sign``).
 """
 
 from __future__ import annotations

@@ -105,7 +105,8 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
     out.mkdir(parents=True, exist_ok=True)
     res = DemoResult(out_dir=out)
     summary = res.summary
-    summary.update({"case": "reference (DESIGN.md section 3)", "spectra": {}, "flutter": {}, "errors": {}})
+    summary.update({"case": "reference case (docs/conventions.md#reference-case)", "spectra": {},
+                    "flutter": {}, "errors": {}})
     timings: dict[str, float] = {}
     summary["timings_s"] = timings
     t_start = time.perf_counter()
