@@ -40,17 +40,7 @@ import whirlrom
 CODES = ("GL08", "PR01", "PR02", "PR04")
 
 ALLOWED: dict[str, set[str]] = {
-    # object -> codes still failing; fixed by the files' owners after the merge
-    "whirlrom.cli.build_parser": {'GL08'},
-    "whirlrom.cli.main": {'PR01'},
-    "whirlrom.solvers.tracking.assign_modes": {'PR04'},
-    "whirlrom.structure.modal.ModalStructure": {'PR01'},
-    "whirlrom.structure.modal.ModalStructure.G": {'PR01'},
-    "whirlrom.structure.pylon.Pylon2DOF.D": {'PR01'},
-    "whirlrom.structure.pylon.Pylon2DOF.G": {'PR01'},
-    "whirlrom.structure.rigid_rotor.rigid_rotor_matrices": {'PR01'},
-    "whirlrom.structure.rigid_rotor.with_rigid_rotor": {'PR01'},
-    "whirlrom.studies.demo.DemoResult.summary_text": {'GL08'},
+    # object -> codes still failing; it may only shrink (empty: none allowed)
 }
 
 

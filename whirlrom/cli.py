@@ -105,6 +105,17 @@ def _fit(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``whirlrom`` command, one sub-command per task.
+
+    Sub-commands ``demo``, ``identify``, ``plot-spectra`` and ``fit`` (module notes); each
+    stores its handler as ``args.func``, called by :func:`main` with the parsed arguments.
+    Exposed so that the options can be inspected or documented (``build_parser().format_help()``).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        A fresh parser (nothing is parsed yet).
+    """
     from . import reference as ref
     from .aero.strip import AERO_SHORTHANDS
 
@@ -166,8 +177,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv=None) -> int:
-    """Entry point of the ``whirlrom`` command."""
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``whirlrom`` command.
+
+    The command runs with whirlrom's BLAS thread limit (:data:`whirlrom._threads.blas_confined`),
+    restored when it returns. Invalid input (``ValueError``, ``TypeError``) and file errors
+    (``OSError``) are reported on stderr as ``whirlrom <command>: error: ...`` instead of a
+    traceback.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments without the program name, e.g.
+        ``["demo", "--out", "results", "--quick"]``; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 1 when ``demo`` finished with failed steps (listed in its
+        summary), 2 on invalid input or a file error. ``argparse`` exits by itself (status 2)
+        on unknown options.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(

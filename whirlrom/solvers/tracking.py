@@ -115,10 +115,26 @@ def assign_modes(prev_eigs, prev_vecs, eigs, vecs, weight: float = 1.0,
                  scale: float | None = None) -> np.ndarray:
     """One-to-one assignment of candidates to previous modes.
 
+    Minimises the summed :func:`assignment_cost` over one-to-one matches
+    (``scipy.optimize.linear_sum_assignment``), so two previous modes never claim the same
+    candidate, whatever order LAPACK returned the candidates in.
+
     Parameters
     ----------
-    prev_eigs, prev_vecs, eigs, vecs, weight, scale
-        As in :func:`assignment_cost` (``m >= k`` candidates for ``k`` previous modes).
+    prev_eigs : array_like, complex, shape (k,)
+        Previous (or predicted) eigenvalues, 1/s.
+    prev_vecs : array_like, shape (n, k) or None
+        Previous mode shapes (columns); ``None`` matches on eigenvalues only.
+    eigs : array_like, complex, shape (m,)
+        Candidate eigenvalues, 1/s; at least as many as previous modes (``m >= k``).
+    vecs : array_like, shape (n, m) or None
+        Candidate mode shapes (columns, same DOFs as ``prev_vecs``).
+    weight : float
+        Weight of ``1 - MAC`` against the relative eigenvalue distance (>= 0; 0 ignores the
+        shapes).
+    scale : float, optional
+        Floor of the eigenvalue magnitude in the relative distance, 1/s; default 1e-3 times
+        the largest magnitude (see :func:`assignment_cost`).
 
     Returns
     -------

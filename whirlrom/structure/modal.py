@@ -210,6 +210,11 @@ class ModalStructure:
         Hysteretic damping coefficient ``g`` (>= 0): complex stiffness ``K (1 + i g)`` in the
         frequency-domain solvers; equivalent viscous damping in the eigenproblem.
 
+    Attributes
+    ----------
+    D_viscous : ndarray, shape (n, n)
+        The constructor's ``D`` (viscous damping at rest, read-only), in the units of ``D``.
+
     Notes
     -----
     The constructor arguments are stored under the same names except ``D``, which is kept as
@@ -279,7 +284,18 @@ class ModalStructure:
         return self.Phi_hub
 
     def G(self, rotor_speed: float) -> np.ndarray:
-        """Gyroscopic matrix ``Omega * gyro`` at rotor speed ``rotor_speed`` (rad/s), (n, n)."""
+        """Gyroscopic matrix ``Omega * gyro`` (left-hand side), in the units of :attr:`D_viscous`.
+
+        Parameters
+        ----------
+        rotor_speed : float
+            Rotor speed ``Omega``, rad/s (positive: spin about ``+x``).
+
+        Returns
+        -------
+        ndarray, shape (n, n)
+            Zero when the structure has no ``gyro``.
+        """
         om = v.real_scalar("rotor_speed", rotor_speed)
         if self.gyro is None:
             return np.zeros((self.n_dofs, self.n_dofs))

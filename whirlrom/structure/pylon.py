@@ -148,11 +148,36 @@ class Pylon2DOF:
         return np.array([[0.0, jp], [-jp, 0.0]])
 
     def G(self, rotor_speed: float) -> np.ndarray:
-        """Gyroscopic matrix ``J_p Omega [[0, 1], [-1, 0]]`` at ``rotor_speed`` (rad/s)."""
+        """Gyroscopic matrix ``J_p Omega [[0, 1], [-1, 0]]`` on the left-hand side, N m s/rad.
+
+        Parameters
+        ----------
+        rotor_speed : float
+            Rotor speed ``Omega``, rad/s (positive: spin about ``+x``).
+
+        Returns
+        -------
+        ndarray, shape (2, 2)
+            Rows and columns ``(theta, psi)``; zero when ``polar_inertia`` is 0.
+        """
         return v.real_scalar("rotor_speed", rotor_speed) * self.gyro
 
     def D(self, rotor_speed: float = 0.0) -> np.ndarray:
-        """Viscous damping plus gyroscopic matrix at ``rotor_speed`` (rad/s), N m s/rad."""
+        """Velocity matrix of the equations of motion: viscous dampers plus gyroscopic part.
+
+        ``diag(c_theta, c_psi) + G(rotor_speed)``, N m s/rad (the structural damping ``g`` is
+        not in it: the solvers apply it to the stiffness).
+
+        Parameters
+        ----------
+        rotor_speed : float
+            Rotor speed ``Omega``, rad/s; 0 (default) gives the dampers alone.
+
+        Returns
+        -------
+        ndarray, shape (2, 2)
+            Rows and columns ``(theta, psi)``.
+        """
         return np.diag([self.damping_pitch, self.damping_yaw]) + self.G(rotor_speed)
 
     @property

@@ -40,6 +40,18 @@ class DemoResult:
     files: list = field(default_factory=list)
 
     def summary_text(self) -> str:
+        """The summary as plain text, what ``whirlrom demo`` prints and writes to ``summary.txt``.
+
+        One line per blade variant with the identified (and ROM) spectra errors against the
+        exact ones (max in-plane per-entry error, dimensionless), then per blade variant and
+        method the flutter onset (rotor speed in rad/s and rpm, airspeed in m/s, frequency in
+        Hz, critical mode) or why there is none, the failed stages, and the wall times in s.
+
+        Returns
+        -------
+        str
+            Several lines, without a trailing newline.
+        """
         lines = ["whirlrom demo: reference case (3 blades, 8 strips, 23 Hz, 100 m/s, pitch/yaw pylon)"]
         for blade, s in self.summary.get("spectra", {}).items():
             errs = ", ".join(f"{k} {v:.1e}" for k, v in s.get("errors_vs_exact", {}).items())
