@@ -47,8 +47,9 @@ class SweepMethod:
         (rad/s) of ``ctx.case``, with the method's keyword ``options`` (a dict, possibly empty).
     uses_spectra : bool
         Whether the method works on the identified spectra of the context (``ctx.spectra``):
-        its flutter-point root finding then first narrows the bracket with rotor speeds whose
-        spectra are identified already.
+        its flutter points then default to the looser tolerance of identified spectra, and
+        ``flutter_sweep(..., reuse_identified=True)`` may narrow their brackets with rotor
+        speeds whose spectra are identified already.
     flutter_rtol : float
         Default relative tolerance of its flutter rotor speeds.
     description : str
@@ -84,7 +85,8 @@ def register_method(name: str, solve: Callable, *, uses_spectra: bool = False,
         cached models.
     uses_spectra : bool
         The method works on ``ctx.spectra`` (identified spectra): its flutter points use the
-        default tolerance 1e-6 and bracket with already identified speeds.
+        default tolerance 1e-6 (and, with ``flutter_sweep(..., reuse_identified=True)``,
+        bracket with already identified speeds).
     flutter_rtol : float, optional
         Default relative tolerance of its flutter rotor speeds (default 1e-6 with
         ``uses_spectra``, else 1e-8).

@@ -466,7 +466,7 @@ def flutter_sweep(
     damping_max: float = 0.25,
     flutter_rtol: float | None = None,
     find_flutter: bool = True,
-    reuse_identified: bool = True,
+    reuse_identified: bool = False,
 ) -> FlutterSweep:
     """Sweep the rotor speed at constant advance ratio and locate flutter points.
 
@@ -497,10 +497,12 @@ def flutter_sweep(
     find_flutter : bool
         Locate damping zero crossings by root finding (set False for a quick look).
     reuse_identified : bool
-        For methods on identified spectra: first narrow each flutter bracket with the rotor
-        speeds whose spectra the context has identified already (by any method), which saves
-        identifications. False: a root find of this method alone (independent of the
-        iterates of other methods on the same context).
+        Default False: every flutter point is a root find of this method alone, independent
+        of what other methods computed on the same context (so the pk, g and cFRF points are
+        separate answers, not copies of one bracketing sequence). True, for methods on
+        identified spectra: first narrow each bracket with the rotor speeds whose spectra the
+        context has identified already (by any method), which saves identifications but can
+        make the methods land on the same cached speed.
 
     Returns
     -------
