@@ -21,7 +21,10 @@ import whirlrom
 from whirlrom import reference as ref
 
 PUBLIC_PACKAGES = ("whirlrom", "whirlrom.coupling", "whirlrom.solvers", "whirlrom.rational",
-                   "whirlrom.identification", "whirlrom.model", "whirlrom.structure")
+                   "whirlrom.identification", "whirlrom.model", "whirlrom.structure",
+                   # modules whose public functions return result types of their own
+                   "whirlrom.coupling.nonlinear", "whirlrom.identification.pulse",
+                   "whirlrom.identification.harmonic")
 
 # dataclasses of the public API that are inputs or settings (validated values with scalar fields
 # or model definitions), not results of a computation
@@ -115,6 +118,8 @@ OMEGA = np.linspace(0.0, 2 * math.pi * 60.0, 301)
 def results():
     from whirlrom.coupling import CoupledSystem, connect_hub
     from whirlrom.coupling.nonlinear import CoupledPropellerModel
+    from whirlrom.identification.harmonic import Harmonic, harmonic_columns
+    from whirlrom.identification.pulse import Pulse, pulse_columns
     from whirlrom.rational import minimum_state_fit, roger_fit, vector_fit
     from whirlrom.solvers import cfrf_modes
     from whirlrom.solvers.floquet import floquet_analysis
@@ -136,6 +141,9 @@ def results():
     s = 1j * OMEGA[1:]
     H = tm.H[1:]
     case = ref.case("rigid", n_speeds=3)
+    rigid_qs = whirlrom.PropellerModel(ref.propeller("rigid"), "quasi-steady")
+    coupled = CoupledPropellerModel(ref.pylon("rigid"), rigid_qs)
+    pulses = pulse_columns(rigid_qs, op, Pulse(), ("theta",), OMEGA[1:20])
     out = {
         "HubStateSpace": hub,
         "ControlStateSpace": hub.to_control(),
@@ -167,6 +175,12 @@ def results():
         "RogerResult": roger_fit(OMEGA, tm.H, [0.5, 2.0], 2, time_scale=0.05),
         "MinimumStateResult": minimum_state_fit(OMEGA, tm.H, [0.5, 2.0], 2, time_scale=0.05),
         "ModalStructure": pylon.to_modal(),
+        "CoupledTrim": coupled.trim(op),
+        "CoupledSimulation": coupled.simulate(op, np.linspace(0.0, 0.01, 3), q0=[1e-3, 0.0]),
+        "PulseColumns": pulses,
+        "PulseRecord": pulses.records["theta"],
+        "HarmonicColumns": harmonic_columns(rigid_qs, op, Harmonic(n_periods=2), ("theta",),
+                                            OMEGA[[5, 10]]),
     }
     return out
 
@@ -191,7 +205,8 @@ def test_every_public_result_class_is_covered(results):
     "HouboltReedDerivatives", "CoupledSystem", "HubConnection", "Modes", "Modes (pk)",
     "Modes (g)", "Modes (cfrf)", "Modes (floquet)", "PKSweepResult", "TrackedModes",
     "ModalIdResult", "FlutterSweep", "VectorFitResult", "RogerResult", "MinimumStateResult",
-    "ModalStructure",
+    "ModalStructure", "CoupledTrim", "CoupledSimulation", "PulseColumns", "PulseRecord",
+    "HarmonicColumns",
 ])
 def test_arrays_of_results_are_read_only(results, name):
     found = _assert_read_only(results[name])
@@ -225,7 +240,8 @@ def test_mode_results_keep_diagnostics_read_only(results):
 
 
 @pytest.mark.parametrize("name", ["HubStateSpace", "LinearPropeller", "PropellerROM", "Modes",
-                                  "FlutterSweep", "TransferMatrix"])
+                                  "FlutterSweep", "TransferMatrix", "CoupledSimulation",
+                                  "PulseColumns"])
 def test_pickled_copies_stay_read_only(results, name):
     copy = pickle.loads(pickle.dumps(results[name]))
     assert type(copy) is type(results[name])

@@ -37,7 +37,7 @@ log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, eq=False)
-class CoupledTrim:
+class CoupledTrim(v.FrozenPickle):
     """Steady state of the coupled system: static structural deflection ``q`` under the steady
     hub loads, blade states of the propeller trim, all in one state vector ``z``.
 
@@ -58,9 +58,13 @@ class CoupledTrim:
     q: np.ndarray
     hub_loads: np.ndarray
 
+    def __post_init__(self):
+        for name in ("z", "q", "hub_loads"):
+            object.__setattr__(self, name, v.frozen_array(getattr(self, name)))
+
 
 @dataclass(frozen=True, eq=False)
-class CoupledSimulation:
+class CoupledSimulation(v.FrozenPickle):
     """Time histories of the coupled nonlinear model.
 
     Parameters
@@ -84,6 +88,11 @@ class CoupledSimulation:
     blade_states: np.ndarray
     hub_motion: np.ndarray
     dofs: tuple[str, ...]
+
+    def __post_init__(self):
+        for name in ("t", "q", "q_dot", "blade_states", "hub_motion"):
+            object.__setattr__(self, name, v.frozen_array(getattr(self, name)))
+        object.__setattr__(self, "dofs", tuple(self.dofs))
 
 
 class CoupledPropellerModel:

@@ -27,12 +27,14 @@ from __future__ import annotations
 import logging
 import math
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from .. import _validation as v
+from ..io import FrozenDict
 from ..labels import HUB_DOFS, entry_scales
 from ..warnings import IdentificationWarning
 from .pulse import _normalize_amplitude, _simulate, _single_dof_motion, resolve_amplitude
@@ -160,29 +162,36 @@ class Harmonic:
 
 
 @dataclass(frozen=True, eq=False)
-class HarmonicColumns:
+class HarmonicColumns(v.FrozenPickle):
     """Harmonically identified transfer columns.
 
     Attributes
     ----------
     omega : ndarray, shape (n_freq,)
         rad/s.
-    columns : dict of str -> ndarray, complex, shape (n_freq, 6)
+    columns : mapping of str -> ndarray, complex, shape (n_freq, 6)
         ``H[:, :, dof]`` per perturbed DOF.
-    settle_error : dict of str -> ndarray, shape (n_freq,)
+    settle_error : mapping of str -> ndarray, shape (n_freq,)
         Difference of the first-half and last-half amplitudes, worst entry, relative to the
         entry's largest magnitude over the frequencies (see ``entry_scales``); NaN where
         ``n_periods < 2``.
     settle_time : float
         Discarded transient, s.
     n_simulations : int
+        CVODES runs used.
     """
 
     omega: np.ndarray
-    columns: dict
-    settle_error: dict
+    columns: Mapping
+    settle_error: Mapping
     settle_time: float
     n_simulations: int
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "omega", v.frozen_array(self.omega))
+        set_(self, "columns", FrozenDict({d: v.frozen_array(c, complex) for d, c in self.columns.items()}))
+        set_(self, "settle_error", FrozenDict({d: v.frozen_array(e) for d, e in self.settle_error.items()}))
 
 
 def harmonic_response(model, op, harmonic: Harmonic, dof: str, omega: float, amplitude: float,

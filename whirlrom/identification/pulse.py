@@ -75,6 +75,7 @@ import casadi as ca
 import numpy as np
 
 from .. import _validation as v
+from ..io import FrozenDict
 from ..labels import HUB_DOFS, HUB_LOADS, entry_scales, vanishes_by_symmetry  # the last two: re-exported
 from ..warnings import IdentificationWarning
 
@@ -536,12 +537,13 @@ def _tail_levels(t, y, a, dof):
 # one pulse record
 # ----------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
-class PulseRecord:
+class PulseRecord(v.FrozenPickle):
     """Time histories of one perturbed DOF (after the +A/-A combination if symmetric).
 
     Attributes
     ----------
     dof : str
+        The perturbed hub DOF.
     amplitude : float
         Pulse peak, m or rad.
     t : ndarray, shape (n_t,)
@@ -563,6 +565,10 @@ class PulseRecord:
     y: np.ndarray
     tail: float
     n_simulations: int
+
+    def __post_init__(self):
+        for name in ("t", "u", "y"):
+            object.__setattr__(self, name, v.frozen_array(getattr(self, name)))
 
     @property
     def duration(self) -> float:
@@ -667,7 +673,7 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
 # columns of H
 # ----------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
-class PulseColumns:
+class PulseColumns(v.FrozenPickle):
     """Identified transfer columns of the perturbed DOFs.
 
     Attributes
@@ -676,18 +682,27 @@ class PulseColumns:
         rad/s.
     s : ndarray, complex, shape (n_freq,)
         Laplace samples ``a + i omega``, 1/s.
-    columns : dict of str -> ndarray, complex, shape (n_freq, 6)
+    columns : mapping of str -> ndarray, complex, shape (n_freq, 6)
         ``H[:, :, dof]`` per perturbed DOF (rows ``Fx..Mz``).
-    records : dict of str -> PulseRecord
-    input_ratio : dict of str -> float
+    records : mapping of str -> PulseRecord
+        The time histories behind each column.
+    input_ratio : mapping of str -> float
         Smallest ``|U(s)| / max |U|`` over the grid per DOF.
     """
 
     omega: np.ndarray
     s: np.ndarray
-    columns: dict
-    records: dict
-    input_ratio: dict
+    columns: Mapping
+    records: Mapping
+    input_ratio: Mapping
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "omega", v.frozen_array(self.omega))
+        set_(self, "s", v.frozen_array(self.s, complex))
+        set_(self, "columns", FrozenDict({d: v.frozen_array(c, complex) for d, c in self.columns.items()}))
+        set_(self, "records", FrozenDict(self.records))
+        set_(self, "input_ratio", FrozenDict({d: float(r) for d, r in self.input_ratio.items()}))
 
 
 def check_band(pulse: Pulse, omega: np.ndarray) -> float:
