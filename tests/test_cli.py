@@ -605,3 +605,47 @@ def test_completed_demo_is_marked_complete(tmp_path, monkeypatch):
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["complete"] is True and summary["interrupted"] is False
     assert len(summary["errors"]) == 4 and res.summary == summary
+
+
+# ---------------------------------------------------------------------------------------------
+# whirlrom map on a propeller of one's own
+# ---------------------------------------------------------------------------------------------
+MAP = """
+[map]
+method = "exact"
+x = { name = "pitch_frequency_hz", start = 3.0, stop = 6.0, num = 3 }
+y = { name = "yaw_frequency_hz", values = [3.5, 5.0] }
+"""
+
+
+def test_map_of_own_propeller_equals_the_python_api(tmp_path, capsys):
+    cfg = _write(tmp_path, text=OWN.format(aero="wagner", rpm="600.0, 1200.0") + MAP)
+    out, fig = tmp_path / "map.h5", tmp_path / "map.png"
+    assert cli.main(["map", str(cfg), "-o", str(out), "--plot", str(fig), "-q"]) == 0
+    got = whirlrom.StabilityMap.load(out)
+    case = _api_case("wagner").replace(nominal_rotor_speed=125.0)
+    # the operating point the file gives is held fixed on the map
+    api = whirlrom.stability_map(
+        case,
+        pitch_frequency_hz=[3.0, 4.5, 6.0],
+        yaw_frequency_hz=[3.5, 5.0],
+        rotor_speed=125.0,
+        airspeed=105.0,
+        density=1.225,
+        method="exact",
+    )
+    assert np.array_equal(got.damping, api.damping)
+    assert got.shape == (2, 3) and fig.stat().st_size > 1000
+    capsys.readouterr()
+    assert cli.main(["report", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "kind:      StabilityMap" in text and "exact" in text
+
+
+def test_map_names_checked_against_the_structure(tmp_path, capsys):
+    text = OWN.format(aero="wagner", rpm="600.0, 1200.0") + MAP.replace("pitch_frequency_hz", "pitch_freq")
+    cfg = _write(tmp_path, text=text)
+    assert cli.main(["map", str(cfg), "-o", str(tmp_path / "m.h5")]) == cli.EXIT_USAGE
+    err = capsys.readouterr().err
+    line = text.splitlines().index(next(ln for ln in text.splitlines() if ln.startswith("x = "))) + 1
+    assert f"{cfg}:{line}: [map] x.name: unknown stability-map parameter 'pitch_freq'" in err

@@ -457,3 +457,19 @@ def test_key_lines_follow_tables_dotted_and_inline_keys():
     assert lines.line("structure.pivot_distance") == 14
     assert lines.line("structure.missing") == 9  # falls back to the table header
     assert lines.line(("nothing",)) is None
+
+
+@pytest.mark.slow
+def test_fuzz_script_finds_every_bad_input_refused_clearly(tmp_path):
+    """studies/fuzz_config.py (several hundred broken files and arguments): every one is refused
+    with an error that names the key or argument (and, for files, the line)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("fuzz_config", ROOT / "studies" / "fuzz_config.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    results = mod.main(["--out", str(tmp_path)])["after"]
+    assert len(results) > 400
+    not_clear = [(o.cls, o.name, o.outcome, o.detail) for o in results if o.outcome != "clear"]
+    assert not not_clear, not_clear
+    assert (tmp_path / "fuzz_config.json").exists()
