@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -467,6 +468,7 @@ def test_fuzz_script_finds_every_bad_input_refused_clearly(tmp_path):
 
     spec = importlib.util.spec_from_file_location("fuzz_config", ROOT / "studies" / "fuzz_config.py")
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # its dataclasses look the module up
     spec.loader.exec_module(mod)
     results = mod.main(["--out", str(tmp_path)])["after"]
     assert len(results) > 400
