@@ -20,6 +20,8 @@ from scipy.optimize import brentq
 import whirlrom
 from whirlrom import cli
 from whirlrom import reference as ref
+from whirlrom.config import load_config
+from whirlrom.identification import Harmonic
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -503,12 +505,12 @@ def test_harmonic_announces_its_duration_and_equals_identify(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "5 frequencies x 2 perturbed DOFs (y, theta) = 10 simulations" in err and "takes about" in err
     tm = whirlrom.TransferMatrix.load(out)
-    conf = whirlrom.config.load_config(cfg)
+    conf = load_config(cfg)
     w = np.linspace(0.0, 2 * math.pi * 20.0, 5)
     direct = whirlrom.identify(
         whirlrom.PropellerModel(conf.propeller, conf.aero),
         conf.operating_point,
-        excitation=whirlrom.identification.Harmonic(omega=w),
+        excitation=Harmonic(omega=w),
     )
     assert np.array_equal(tm.H, direct.H)
     assert tm.provenance["method"] == "harmonic"

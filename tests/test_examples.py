@@ -15,6 +15,7 @@ import pytest
 
 import whirlrom
 from whirlrom import cli
+from whirlrom.config import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -60,8 +61,9 @@ def test_toml_through_the_command_line_equals_the_python_script(tmp_path):
     # the README's Python equivalent builds the same case and finds the same flutter point
     scope: dict = {}
     exec(_readme_block("python", "Pylon2DOF("), scope)  # noqa: S102 - the README's own code
-    assert scope["case"].propeller == res["case"].propeller
-    assert scope["case"].structure == res["case"].structure
+    assert scope["case"] == res["case"]
+    # ... and it is the case the file describes, as the README says
+    assert scope["case"] == load_config(EXAMPLES / "own_propeller.toml").case()
     assert scope["sweep"].onset.rotor_speed == api.onset.rotor_speed
 
 
