@@ -651,3 +651,13 @@ def test_map_names_checked_against_the_structure(tmp_path, capsys):
     err = capsys.readouterr().err
     line = text.splitlines().index(next(ln for ln in text.splitlines() if ln.startswith("x = "))) + 1
     assert f"{cfg}:{line}: [map] x.name: unknown stability-map parameter 'pitch_freq'" in err
+
+
+def test_long_output_names_stay_valid(tmp_path):
+    """Temporary names do not grow with the destination's: a 250-character name works."""
+    cfg = _write(tmp_path, rpm=(600.0, 1200.0))
+    out = tmp_path / ("s" * 247 + ".h5")
+    fig = tmp_path / ("f" * 246 + ".png")
+    assert cli.main(["sweep", str(cfg), "-o", str(out), "--plot", str(fig), "-q"]) == 0
+    assert out.exists() and fig.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([out.name, fig.name, cfg.name])

@@ -128,7 +128,7 @@ def save_figure(fig, path, **savefig_kw) -> None:
         Passed to ``Figure.savefig`` (e.g. ``dpi=150``).
     """
     p = Path(path)
-    tmp = p.with_name(f".{p.stem}.{os.getpid()}.tmp{p.suffix}")
+    tmp = p.with_name(f".whirlrom-fig-{os.getpid()}.tmp{p.suffix}")  # short: any valid name stays valid
     try:
         fig.savefig(tmp, format=p.suffix[1:].lower() or None, **savefig_kw)
         os.replace(tmp, p)
@@ -163,7 +163,8 @@ class OutputSet:
             Final path of the file.
         """
         dest = Path(destination)
-        tmp = dest.with_name(f".{dest.stem}.{os.getpid()}.{len(self._pending)}.tmp{dest.suffix}")
+        # short and independent of the destination's name, so that any valid name stays valid
+        tmp = dest.with_name(f".whirlrom-{os.getpid()}-{len(self._pending)}.tmp{dest.suffix}")
         self._pending.append((tmp, dest))
         return tmp
 

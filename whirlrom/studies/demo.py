@@ -103,7 +103,7 @@ def _flutter_entry(sweep) -> dict | None:
 
 def _save_figure(fig, path: Path) -> None:
     # whole file or none: a temporary file renamed over the destination
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    tmp = path.with_name(f".whirlrom-fig-{os.getpid()}.tmp{path.suffix}")
     try:
         fig.savefig(tmp, dpi=120, format=path.suffix[1:])
         os.replace(tmp, path)
