@@ -42,7 +42,7 @@ def test_readme_shows_the_example_file():
     )
 
 
-def test_toml_through_the_command_line_equals_the_python_script(tmp_path):
+def test_toml_through_the_command_line_equals_the_python_script(tmp_path, monkeypatch):
     """The non-reference propeller of examples/own_propeller.toml: ``whirlrom sweep`` on the file
     and examples/own_propeller_sweep.py (the case built with the API) give the same numbers."""
     out = tmp_path / "cli.h5"
@@ -60,6 +60,7 @@ def test_toml_through_the_command_line_equals_the_python_script(tmp_path):
     assert np.array_equal(from_file.airspeeds, api.airspeeds)
     # the README's Python equivalent builds the same case and finds the same flutter point
     scope: dict = {}
+    monkeypatch.chdir(tmp_path)  # the README's code writes own_exact.h5 where it runs
     exec(_readme_block("python", "Pylon2DOF("), scope)  # noqa: S102 - the README's own code
     assert scope["case"] == res["case"]
     # ... and it is the case the file describes, as the README says
