@@ -32,11 +32,23 @@ COLLECTIVE_DOFS: tuple[str, ...] = ("x", "phi")
 COLLECTIVE_LOADS: tuple[str, ...] = ("Fx", "Mx")
 """Hub loads along and about the spin axis (thrust and torque)."""
 
+PITCH_INPUTS: tuple[str, ...] = ("pitch_1c", "pitch_1s")
+"""Cyclic blade-pitch inputs of the propeller (rad): blade ``k`` at azimuth ``psi_k`` pitches by
+``pitch_1c cos psi_k + pitch_1s sin psi_k`` (swashplate cyclic pitch in the hub frame;
+``docs/cyclic_pitch.md``). Like the in-plane hub DOFs they excite only the cyclic loads."""
+
+PROPELLER_INPUTS: tuple[str, ...] = HUB_DOFS + PITCH_INPUTS
+"""Every input of the propeller model: the hub DOFs, then the cyclic-pitch inputs."""
+
 DOF_UNITS: dict[str, str] = {"x": "m", "y": "m", "z": "m", "phi": "rad", "theta": "rad", "psi": "rad"}
 LOAD_UNITS: dict[str, str] = {"Fx": "N", "Fy": "N", "Fz": "N", "Mx": "N m", "My": "N m", "Mz": "N m"}
+INPUT_UNITS: dict[str, str] = {**DOF_UNITS, "pitch_1c": "rad", "pitch_1s": "rad"}
+"""Units of every propeller input (:data:`PROPELLER_INPUTS`)."""
 
 # Rotation of the hub frame by +90 deg about the spin axis maps y -> z, z -> -y and
-# theta -> psi, psi -> -theta; used to mirror identified columns (axisymmetric rotor).
+# theta -> psi, psi -> -theta; used to mirror identified columns (axisymmetric rotor). The
+# cyclic pitch pattern c1 cos(psi) + c2 sin(psi) rotated by +90 deg is c1 sin(psi) - c2 cos(psi):
+# pitch_1c -> pitch_1s, pitch_1s -> -pitch_1c (the pair transforms like (y, z)).
 ROTATION_90: dict[str, tuple[str, int]] = {
     "x": ("x", 1),
     "y": ("z", 1),
@@ -44,6 +56,8 @@ ROTATION_90: dict[str, tuple[str, int]] = {
     "phi": ("phi", 1),
     "theta": ("psi", 1),
     "psi": ("theta", -1),
+    "pitch_1c": ("pitch_1s", 1),
+    "pitch_1s": ("pitch_1c", -1),
     "Fx": ("Fx", 1),
     "Fy": ("Fz", 1),
     "Fz": ("Fy", -1),
@@ -59,8 +73,8 @@ def entry_unit(output: str, inp: str) -> str:
 
 
 def _unit(label: str) -> str:
-    if label in DOF_UNITS:
-        return DOF_UNITS[label]
+    if label in INPUT_UNITS:
+        return INPUT_UNITS[label]
     if label in LOAD_UNITS:
         return LOAD_UNITS[label]
     return "1"
@@ -82,14 +96,15 @@ def vanishes_by_symmetry(load: str, dof: str) -> bool:
 
     For N >= 3 isotropic blades the collective multi-blade coordinates decouple from the
     cyclic ones: the collective loads (Fx, Mx) do not respond to cyclic hub motion
-    (y, z, theta, psi) and the cyclic loads (Fy, Fz, My, Mz) not to collective motion (x, phi).
+    (y, z, theta, psi) or cyclic pitch (pitch_1c, pitch_1s) and the cyclic loads
+    (Fy, Fz, My, Mz) not to collective motion (x, phi).
 
     Parameters
     ----------
     load : str
         Hub load label (one of :data:`HUB_LOADS`).
     dof : str
-        Hub DOF label (one of :data:`HUB_DOFS`).
+        Input label (one of :data:`PROPELLER_INPUTS`: a hub DOF or a cyclic-pitch input).
 
     Returns
     -------

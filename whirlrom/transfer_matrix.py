@@ -34,7 +34,7 @@ from scipy.interpolate import CubicSpline
 
 from . import _validation as v
 from . import io as wio
-from .labels import HUB_DOFS, HUB_LOADS, entry_unit, label_indices
+from .labels import HUB_DOFS, HUB_LOADS, PROPELLER_INPUTS, entry_unit, label_indices
 from .propeller import OperatingPoint
 
 __all__ = ["TransferMatrix", "SpectrumError", "KIND", "SCHEMA_VERSION"]
@@ -211,7 +211,8 @@ class TransferMatrix:
     outputs : sequence of str
         Distinct load labels of the rows, from ``HUB_LOADS`` (default all six).
     inputs : sequence of str
-        Distinct hub-DOF labels of the columns, from ``HUB_DOFS`` (default all six).
+        Distinct input labels of the columns: hub DOFs from ``HUB_DOFS`` (default all six)
+        and the cyclic-pitch inputs ``pitch_1c``, ``pitch_1s`` (:data:`whirlrom.labels.PROPELLER_INPUTS`).
     operating_point : OperatingPoint, optional
         Flight condition the spectra belong to.
     provenance : mapping, optional
@@ -231,7 +232,7 @@ class TransferMatrix:
     def __post_init__(self):
         set_ = object.__setattr__
         outputs = v.label_tuple("outputs", self.outputs, HUB_LOADS)
-        inputs = v.label_tuple("inputs", self.inputs, HUB_DOFS)
+        inputs = v.label_tuple("inputs", self.inputs, PROPELLER_INPUTS)
         omega = np.array(_omega("omega", self.omega), dtype=float, copy=True)
         steps = np.diff(omega)
         if np.any(steps <= 0):
@@ -764,7 +765,7 @@ class TransferMatrix:
             inputs = wio.read_strings(f, "inputs")
             try:
                 outputs = v.label_tuple("outputs", outputs, HUB_LOADS)
-                inputs = v.label_tuple("inputs", inputs, HUB_DOFS)
+                inputs = v.label_tuple("inputs", inputs, PROPELLER_INPUTS)
             except (TypeError, ValueError) as exc:
                 raise wio.InvalidContentError(fname, str(exc)) from exc
             omega = wio.read_array(f, "omega", ndim=1, units="rad/s", complex_=False)

@@ -70,8 +70,10 @@ class StripFlow:
         Strip width dr, m.
     chord : float
         Chord c, m.
-    pitch : float
-        Blade pitch at the strip (incidence included), rad, from the plane of rotation.
+    pitch : float or casadi.SX
+        Blade pitch at the strip (incidence included), rad, from the plane of rotation: the
+        built-in pitch plus the blade's cyclic pitch (an expression of the control inputs;
+        it constant-folds to the float when they are absent).
     lift_slope : float
         Section lift-curve slope a, 1/rad.
     drag_coefficient : float
@@ -96,7 +98,7 @@ class StripFlow:
     radius: float
     width: float
     chord: float
-    pitch: float
+    pitch: float | ca.SX
     lift_slope: float
     drag_coefficient: float
     tip_radius: float

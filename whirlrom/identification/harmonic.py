@@ -33,9 +33,9 @@ import casadi as ca
 import numpy as np
 
 from .. import _validation as v
-from ..labels import HUB_DOFS, entry_scales
+from ..labels import PROPELLER_INPUTS, entry_scales
 from ..warnings import IdentificationWarning
-from .pulse import _normalize_amplitude, _simulate, _single_dof_motion, resolve_amplitude
+from .pulse import _excitation, _input_history, _normalize_amplitude, _simulate, resolve_amplitude
 
 __all__ = ["Harmonic", "HarmonicColumns", "harmonic_columns", "harmonic_response"]
 
@@ -117,7 +117,8 @@ class Harmonic:
         Parameters
         ----------
         dof : str
-            Hub DOF label (one of ``HUB_DOFS``).
+            Input label: a hub DOF (``HUB_DOFS``) or a cyclic-pitch input (``pitch_1c``,
+            ``pitch_1s``, rad).
         tip_radius : float
             Tip radius of the propeller, m (the default translation amplitude scales with it).
 
@@ -125,7 +126,7 @@ class Harmonic:
         -------
         float
         """
-        v.choice("dof", dof, HUB_DOFS)
+        v.choice("dof", dof, PROPELLER_INPUTS)
         return resolve_amplitude(self.amplitude, dof, tip_radius)
 
     def settle(self, decay_rate: float | None) -> float:
@@ -206,7 +207,6 @@ def harmonic_response(model, op, harmonic: Harmonic, dof: str, omega: float, amp
     settle_time : float
         s.
     """
-    j = HUB_DOFS.index(dof)
     atol = harmonic.atol_factor * amplitude
     label = f"harmonic run on {dof} at omega = {omega:.6g} rad/s"
     if omega == 0.0:
@@ -216,11 +216,10 @@ def harmonic_response(model, op, harmonic: Harmonic, dof: str, omega: float, amp
         ta = 2.0 * settle_time + np.arange(_STATIC_SAMPLES) * (settle_time / (4 * _STATIC_SAMPLES))
         runs = []
         for sign in (1.0, -1.0):
-            motion = _single_dof_motion(
-                j, lambda ts, sg=sign: sg * amplitude * (1.0 - ca.exp(-((ts / tau) ** 2))))
-            runs.append(_simulate(model, op, motion, np.concatenate([[0.0], ta]), rtol=harmonic.rtol,
-                                  atol=atol, label=label))
-        u = 0.5 * (runs[0].hub_motion[1:, j] - runs[1].hub_motion[1:, j])
+            exc = _excitation(dof, lambda ts, sg=sign: sg * amplitude * (1.0 - ca.exp(-((ts / tau) ** 2))))
+            runs.append(_simulate(model, op, exc.pop("motion"), np.concatenate([[0.0], ta]),
+                                  rtol=harmonic.rtol, atol=atol, label=label, **exc))
+        u = 0.5 * (_input_history(runs[0], dof)[1:] - _input_history(runs[1], dof)[1:])
         y = 0.5 * (runs[0].perturbation_loads[1:] - runs[1].perturbation_loads[1:])
         H = y.mean(axis=0) / u.mean()
         h = _STATIC_SAMPLES // 2
@@ -230,10 +229,10 @@ def harmonic_response(model, op, harmonic: Harmonic, dof: str, omega: float, amp
     spp = harmonic.samples_per_period
     n = harmonic.n_periods * spp
     ta = settle_time + np.arange(n) * (period / spp)
-    motion = _single_dof_motion(j, lambda ts: amplitude * ca.sin(omega * ts))
-    res = _simulate(model, op, motion, np.concatenate([[0.0], ta]), rtol=harmonic.rtol,
-                    atol=atol, label=label)
-    u, y = res.hub_motion[1:, j], res.perturbation_loads[1:]
+    exc = _excitation(dof, lambda ts: amplitude * ca.sin(omega * ts))
+    res = _simulate(model, op, exc.pop("motion"), np.concatenate([[0.0], ta]), rtol=harmonic.rtol,
+                    atol=atol, label=label, **exc)
+    u, y = _input_history(res, dof)[1:], res.perturbation_loads[1:]
     e = np.exp(-1j * omega * ta)
 
     def project(sel):

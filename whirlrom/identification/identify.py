@@ -16,8 +16,10 @@ of the hub frame about the spin axis. With the +90 deg rotation ``R`` of
     H[:, :, z] = R_F H[:, :, y],      H[:, :, psi] = R_F H[:, :, theta]
 
 (for instance ``Fz/z = Fy/y`` and ``Fy/z = -Fz/y``): perturbing ``y`` and ``theta`` gives the
-whole in-plane block. With fewer than 3 blades the multi-blade system is periodic and a
-time-invariant ``H`` does not exist; :func:`identify` refuses such rotors.
+whole in-plane block. The cyclic-pitch inputs rotate like ``(y, z)`` (``pitch_1c -> pitch_1s``,
+``pitch_1s -> -pitch_1c``, ``docs/cyclic_pitch.md``), so
+``H[:, :, pitch_1s] = R_F H[:, :, pitch_1c]``. With fewer than 3 blades the multi-blade system
+is periodic and a time-invariant ``H`` does not exist; :func:`identify` refuses such rotors.
 
 What the linearisation is used for
 ----------------------------------
@@ -38,7 +40,15 @@ import numpy as np
 
 from .. import _validation as v
 from .._threads import blas_confined
-from ..labels import HUB_DOFS, HUB_LOADS, IN_PLANE_DOFS, ROTATION_90, entry_scales
+from ..labels import (
+    HUB_DOFS,
+    HUB_LOADS,
+    IN_PLANE_DOFS,
+    PITCH_INPUTS,
+    PROPELLER_INPUTS,
+    ROTATION_90,
+    entry_scales,
+)
 from ..propeller import OperatingPoint
 from ..transfer_matrix import TransferMatrix
 from ..warnings import IdentificationWarning, StabilityWarning
@@ -49,11 +59,17 @@ __all__ = ["identify", "rotation_matrix", "mirror_column", "DOF_SETS"]
 
 log = logging.getLogger(__name__)
 
-DOF_SETS = {"in-plane": IN_PLANE_DOFS, "all": HUB_DOFS}
-"""Named DOF selections of :func:`identify`."""
+DOF_SETS = {
+    "in-plane": IN_PLANE_DOFS,
+    "all": HUB_DOFS,
+    "in-plane+pitch": IN_PLANE_DOFS + PITCH_INPUTS,
+    "all+pitch": PROPELLER_INPUTS,
+}
+"""Named input selections of :func:`identify`."""
 
-# The column each mirrored DOF is obtained from: R_X e_y = e_z, R_X e_theta = e_psi.
-_MIRROR_SOURCE = {"z": "y", "psi": "theta"}
+# The column each mirrored input is obtained from: R_X e_y = e_z, R_X e_theta = e_psi, and the
+# cyclic pitch pattern rotated by +90 deg takes pitch_1c to pitch_1s.
+_MIRROR_SOURCE = {"z": "y", "psi": "theta", "pitch_1s": "pitch_1c"}
 # Growth factor of an unstable response inside the record above which the pulse leaves the
 # linear range (amplitude 1e-6 -> 1e-3).
 _MAX_GROWTH = 1e3
@@ -93,7 +109,7 @@ def mirror_column(column: np.ndarray, source: str) -> tuple[str, np.ndarray]:
     column : ndarray, shape (n_freq, 6)
         ``H[:, :, source]`` with rows ``HUB_LOADS``.
     source : str
-        Identified hub DOF.
+        Identified input (hub DOF or cyclic-pitch input).
 
     Returns
     -------
@@ -101,7 +117,7 @@ def mirror_column(column: np.ndarray, source: str) -> tuple[str, np.ndarray]:
         The rotated DOF ``R(source)`` and ``H[:, :, R(source)] = sign R_F H[:, :, source]``,
         shape (n_freq, 6).
     """
-    image, sign = ROTATION_90[v.choice("source", source, HUB_DOFS)]
+    image, sign = ROTATION_90[v.choice("source", source, PROPELLER_INPUTS)]
     R_F = rotation_matrix(HUB_LOADS)
     return image, sign * (np.asarray(column) @ R_F.T)
 
@@ -110,11 +126,11 @@ def _resolve_dofs(dofs, mirror: bool) -> tuple[tuple[str, ...], tuple[str, ...],
     """(requested columns, perturbed DOFs, {mirrored DOF: source DOF})."""
     if isinstance(dofs, str):
         if dofs not in DOF_SETS:
-            raise ValueError(f"dofs must be one of {tuple(DOF_SETS)} or a tuple of DOF labels from "
-                             f"{HUB_DOFS}, got {dofs!r}")
+            raise ValueError(f"dofs must be one of {tuple(DOF_SETS)} or a tuple of input labels from "
+                             f"{PROPELLER_INPUTS}, got {dofs!r}")
         wanted = DOF_SETS[dofs]
     else:
-        wanted = v.label_tuple("dofs", dofs, HUB_DOFS)
+        wanted = v.label_tuple("dofs", dofs, PROPELLER_INPUTS)
     if not isinstance(mirror, bool | np.bool_):
         raise TypeError(f"mirror must be a bool, got {mirror!r}")
     mirrored = {}
@@ -123,7 +139,7 @@ def _resolve_dofs(dofs, mirror: bool) -> tuple[tuple[str, ...], tuple[str, ...],
             if d in _MIRROR_SOURCE:
                 mirrored[d] = _MIRROR_SOURCE[d]
     perturbed = []
-    for d in HUB_DOFS:
+    for d in PROPELLER_INPUTS:
         if (d in wanted and d not in mirrored) or d in mirrored.values():
             perturbed.append(d)
     return tuple(wanted), tuple(perturbed), mirrored
@@ -174,9 +190,10 @@ def identify(
         ``Pulse()`` (default): one pulse run per perturbed DOF, spectra by the ratio of
         Laplace transforms at ``s = a + i omega``. ``Harmonic(...)``: one sine run per DOF
         and frequency (the slow reference).
-    dofs : {'in-plane', 'all'} or sequence of str
+    dofs : {'in-plane', 'all', 'in-plane+pitch', 'all+pitch'} or sequence of str
         Columns to return: ``'in-plane'`` = ``(y, z, theta, psi)``, ``'all'`` = all six in
-        ``HUB_DOFS`` order, or DOF labels in the order wanted.
+        ``HUB_DOFS`` order, the same followed by the cyclic-pitch inputs
+        ``(pitch_1c, pitch_1s)`` with ``'+pitch'``, or input labels in the order wanted.
     omega : array_like, optional
         Angular frequencies, rad/s, strictly increasing. Default: the band of the excitation,
         ``0 .. Pulse.f_max_hz`` with 1101 samples (0..90 Hz for the default pulse, the grid of
@@ -184,8 +201,8 @@ def identify(
         band. For ``Harmonic`` with its own ``omega`` leave this ``None`` (or give the same
         values).
     mirror : bool
-        Obtain the ``z`` and ``psi`` columns from the ``y`` and ``theta`` runs by the 90 deg
-        rotation (axisymmetric rotor) instead of perturbing them.
+        Obtain the ``z``, ``psi`` and ``pitch_1s`` columns from the ``y``, ``theta`` and
+        ``pitch_1c`` runs by the 90 deg rotation (axisymmetric rotor) instead of perturbing them.
     check_linearity : bool
         Repeat every run at half the amplitude and warn if the spectra differ by more than
         ``linearity_tol`` (estimated nonlinearity error of the full-amplitude result: twice

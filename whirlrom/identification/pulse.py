@@ -75,7 +75,14 @@ import casadi as ca
 import numpy as np
 
 from .. import _validation as v
-from ..labels import HUB_DOFS, HUB_LOADS, entry_scales, vanishes_by_symmetry  # the last two: re-exported
+from ..labels import (  # entry_scales, vanishes_by_symmetry: re-exported
+    HUB_DOFS,
+    HUB_LOADS,
+    PITCH_INPUTS,
+    PROPELLER_INPUTS,
+    entry_scales,
+    vanishes_by_symmetry,
+)
 from ..warnings import IdentificationWarning
 
 __all__ = [
@@ -90,7 +97,8 @@ log = logging.getLogger(__name__)
 PULSE_SHAPES = ("gaussian", "one-minus-cosine")
 
 DEFAULT_ROTATION_AMPLITUDE = 1e-6
-"""Default pulse amplitude of hub rotations (phi, theta, psi), rad (see the module notes)."""
+"""Default pulse amplitude of hub rotations (phi, theta, psi) and of the cyclic pitch
+(pitch_1c, pitch_1s), rad (see the module notes)."""
 
 DEFAULT_TRANSLATION_AMPLITUDE = 1e-6
 """Default pulse amplitude of hub translations (x, y, z) in units of the tip radius R."""
@@ -137,14 +145,14 @@ def _normalize_amplitude(value):
     else:
         raise TypeError(
             "amplitude must be None (defaults), a positive number (m or rad, every DOF) or a "
-            f"mapping {{dof: amplitude}} with dofs from {HUB_DOFS}; got {value!r}"
+            f"mapping {{dof: amplitude}} with dofs from {PROPELLER_INPUTS}; got {value!r}"
         )
     out = {}
     for dof, amp in items:
-        if dof not in HUB_DOFS:
-            raise ValueError(f"amplitude: unknown DOF {dof!r}; valid DOFs are {HUB_DOFS}")
+        if dof not in PROPELLER_INPUTS:
+            raise ValueError(f"amplitude: unknown DOF {dof!r}; valid DOFs are {PROPELLER_INPUTS}")
         out[dof] = v.real_scalar(f"amplitude[{dof!r}]", amp, low=0.0, low_open=True)
-    return tuple((d, out[d]) for d in HUB_DOFS if d in out)
+    return tuple((d, out[d]) for d in PROPELLER_INPUTS if d in out)
 
 
 def resolve_amplitude(spec, dof: str, tip_radius: float) -> float:
@@ -155,7 +163,8 @@ def resolve_amplitude(spec, dof: str, tip_radius: float) -> float:
     spec : None, float or tuple of (dof, float)
         Normalised amplitude field of :class:`Pulse` or :class:`~whirlrom.identification.harmonic.Harmonic`.
     dof : str
-        Hub DOF label.
+        Input label: a hub DOF or a cyclic-pitch input (``pitch_1c``, ``pitch_1s``: rad, with
+        the rotations' default).
     tip_radius : float
         Tip radius R of the propeller, m (scales the default translation amplitude).
     """
@@ -378,7 +387,8 @@ class Pulse:
         Parameters
         ----------
         dof : str
-            Hub DOF label (one of ``HUB_DOFS``).
+            Input label: a hub DOF (``HUB_DOFS``) or a cyclic-pitch input (``pitch_1c``,
+            ``pitch_1s``, rad).
         tip_radius : float
             Tip radius of the propeller, m (the default translation amplitude scales with it).
 
@@ -386,7 +396,7 @@ class Pulse:
         -------
         float
         """
-        v.choice("dof", dof, HUB_DOFS)
+        v.choice("dof", dof, PROPELLER_INPUTS)
         return resolve_amplitude(self.amplitude, dof, tip_radius)
 
     def settings(self) -> dict:
@@ -474,12 +484,33 @@ def _single_dof_motion(j: int, expr_of_t):
     return motion
 
 
-def _simulate(model, op, motion, t, *, rtol, atol, x0=None, label=""):
+def _excitation(dof: str, expr_of_t) -> dict:
+    """``model.simulate`` keywords exciting one input: a hub DOF or a cyclic-pitch input."""
+    if dof in PITCH_INPUTS:
+        k = PITCH_INPUTS.index(dof)
+
+        def pitch(ts):
+            c = [0.0] * len(PITCH_INPUTS)
+            c[k] = expr_of_t(ts)
+            return c
+        return {"motion": None, "pitch": pitch}
+    return {"motion": _single_dof_motion(HUB_DOFS.index(dof), expr_of_t)}
+
+
+def _input_history(res, dof: str) -> np.ndarray:
+    """The simulated history of the excited input ``dof`` (m or rad), shape (n_t,)."""
+    if dof in PITCH_INPUTS:
+        return res.pitch[:, PITCH_INPUTS.index(dof)]
+    return res.hub_motion[:, HUB_DOFS.index(dof)]
+
+
+def _simulate(model, op, motion, t, *, rtol, atol, x0=None, label="", pitch=None):
     """``model.simulate`` with failures turned into errors that name the run."""
     span = float(t[-1] - t[0])
     max_steps = int(max(100_000, 200 * t.size, 20_000 * span))
+    extra = {} if pitch is None else {"pitch": pitch}
     try:
-        res = model.simulate(op, motion, t, x0=x0, rtol=rtol, atol=atol, max_num_steps=max_steps)
+        res = model.simulate(op, motion, t, x0=x0, rtol=rtol, atol=atol, max_num_steps=max_steps, **extra)
     except FloatingPointError as exc:
         raise FloatingPointError(
             f"{label}: the simulation produced non-finite hub loads ({exc}); reduce the "
@@ -579,7 +610,7 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
     op : OperatingPoint
     pulse : Pulse
     dof : str
-        Perturbed hub DOF.
+        Perturbed input: a hub DOF or a cyclic-pitch input.
     amplitude : float
         Pulse peak, m or rad.
     duration : float, optional
@@ -593,7 +624,6 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
     -------
     PulseRecord
     """
-    j = HUB_DOFS.index(dof)
     dt = pulse.step
     a = pulse.exponential_window
     fixed = duration if duration is not None else pulse.duration
@@ -615,12 +645,13 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
 
     def run(sign, t, x0=None):
         g = pulse.shape_function
-        motion = _single_dof_motion(j, lambda ts: sign * amplitude * g(ts))
-        return _simulate(model, op, motion, t, rtol=pulse.rtol, atol=atol, x0=x0, label=label)
+        exc = _excitation(dof, lambda ts: sign * amplitude * g(ts))
+        return _simulate(model, op, exc.pop("motion"), t, rtol=pulse.rtol, atol=atol, x0=x0, label=label,
+                         **exc)
 
     t = np.arange(n) * dt
     res = run(1.0, t)
-    u, y, x_last = res.hub_motion[:, j].copy(), res.perturbation_loads.copy(), res.states[-1]
+    u, y, x_last = _input_history(res, dof).copy(), res.perturbation_loads.copy(), res.states[-1]
     n_sim = 1
     tail, prev, win = _tail_levels(t, y, a, dof)
     # Extension in chunks (automatic record only), continuing the integration from the last
@@ -649,7 +680,7 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
         n_sim += 1
         ext += 1
         t = np.concatenate([t, t_new[1:]])
-        u = np.concatenate([u, res.hub_motion[1:, j]])
+        u = np.concatenate([u, _input_history(res, dof)[1:]])
         y = np.concatenate([y, res.perturbation_loads[1:]])
         x_last = res.states[-1]
         tail, prev, win = _tail_levels(t, y, a, dof)
@@ -657,7 +688,7 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
     if pulse.symmetric:
         res_m = run(-1.0, t)
         n_sim += 1
-        u = 0.5 * (u - res_m.hub_motion[:, j])
+        u = 0.5 * (u - _input_history(res_m, dof))
         y = 0.5 * (y - res_m.perturbation_loads)
         tail, prev, win = _tail_levels(t, y, a, dof)
     return PulseRecord(dof=dof, amplitude=amplitude, t=t, u=u, y=y, tail=tail, n_simulations=n_sim)
@@ -763,7 +794,8 @@ def pulse_columns(model, op, pulse: Pulse, dofs, omega, *, decay_rate: float | N
     op : OperatingPoint
     pulse : Pulse
     dofs : sequence of str
-        Hub DOFs to perturb, one simulation (two if symmetric) each.
+        Inputs to perturb (hub DOFs or cyclic-pitch inputs), one simulation (two if
+        symmetric) each.
     omega : ndarray, shape (n_freq,)
         Angular frequencies, rad/s.
     decay_rate : float, optional

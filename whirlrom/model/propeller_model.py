@@ -15,7 +15,7 @@ import numpy as np
 from .. import _validation as v
 from ..aero.strip import AERO_SHORTHANDS, AeroModel, aero_model
 from ..hub_model import HubStateSpace
-from ..labels import HUB_DOFS, HUB_LOADS
+from ..labels import HUB_DOFS, HUB_LOADS, PITCH_INPUTS
 from ..propeller import OperatingPoint, Propeller
 from ..warnings import StabilityWarning
 from . import mbc
@@ -90,20 +90,24 @@ class LinearPropeller(HubStateSpace):
         z' = A z + B[0] X + B[1] X' + B[2] X'',    F = C z + D[0] X + D[1] X' + D[2] X''
 
     with the multi-blade states ``z`` named in :attr:`states` (e.g. ``beta_1c``, ``z1_s3_0``),
-    plus what was linearised. Built by :meth:`PropellerModel.linearize`.
+    plus what was linearised. Built by :meth:`PropellerModel.linearize`; with
+    ``cyclic_pitch=True`` two more inputs follow the hub DOFs, the cyclic pitch ``pitch_1c``,
+    ``pitch_1s`` (rad), whose columns of ``B[1], B[2], D[1], D[2]`` are zero (the strip models
+    have no pitch-rate terms; ``docs/cyclic_pitch.md``).
 
     Parameters
     ----------
     A : array_like, shape (n, n)
         State matrix, 1/s.
-    B : array_like, shape (3, n, 6)
-        ``B[q]`` multiplies the q-th time derivative of the hub motion.
+    B : array_like, shape (3, n, m)
+        ``B[q]`` multiplies the q-th time derivative of the inputs (``m`` = 6, or 8 with the
+        cyclic pitch).
     C : array_like, shape (6, n)
         Output matrix.
-    D : array_like, shape (3, 6, 6)
-        ``D[q]`` multiplies the q-th time derivative of the hub motion.
+    D : array_like, shape (3, 6, m)
+        ``D[q]`` multiplies the q-th time derivative of the inputs.
     inputs : sequence of str
-        The hub DOFs ``x, y, z, phi, theta, psi``.
+        The hub DOFs ``x, y, z, phi, theta, psi``, optionally followed by ``pitch_1c, pitch_1s``.
     outputs : sequence of str
         The hub loads ``Fx, Fy, Fz, Mx, My, Mz``.
     states : sequence of str
@@ -141,9 +145,10 @@ class LinearPropeller(HubStateSpace):
         Returns
         -------
         tuple of ndarray
-            ``(A (n, n), B (n, 18), C (6, n), D (6, 18))`` with ``z' = A z + B u``,
+            ``(A (n, n), B (n, 3 m), C (6, n), D (6, 3 m))`` with ``z' = A z + B u``,
             ``F = C z + D u``; columns ``x, ..., psi, x_dot, ..., psi_dot, x_ddot, ...``
-            (:data:`INPUT_NAMES`). The inverse of ``B = Bj.reshape(n, 3, 6).transpose(1, 0, 2)``.
+            (:data:`INPUT_NAMES`; with the cyclic pitch each group of ``m = 8`` ends with
+            ``pitch_1c, pitch_1s``). The inverse of ``B = Bj.reshape(n, 3, m).transpose(1, 0, 2)``.
         """
         n, m, p = self.n_states, len(self.inputs), len(self.outputs)
         Bj = self.B.transpose(1, 0, 2).reshape(n, 3 * m)
@@ -171,6 +176,8 @@ class SimulationResult(v.FrozenPickle):
         Flight condition simulated.
     state_names : tuple of str
         Names of the columns of ``states``, ``"<type>[<blade>]"``; empty if not recorded.
+    pitch : ndarray, shape (n_t, 2), optional
+        Prescribed cyclic pitch ``(pitch_1c, pitch_1s)``, rad; zeros when none was given.
     """
 
     t: np.ndarray
@@ -180,11 +187,14 @@ class SimulationResult(v.FrozenPickle):
     hub_motion: np.ndarray
     op: OperatingPoint
     state_names: tuple[str, ...] = ()
+    pitch: np.ndarray | None = None
 
     def __post_init__(self):
         for name in ("t", "hub_loads", "steady_loads", "states", "hub_motion"):
             object.__setattr__(self, name, v.frozen_array(getattr(self, name)))
         object.__setattr__(self, "state_names", tuple(self.state_names))
+        pitch = np.zeros((self.t.size, len(PITCH_INPUTS))) if self.pitch is None else self.pitch
+        object.__setattr__(self, "pitch", v.frozen_array(pitch))
 
     @property
     def perturbation_loads(self) -> np.ndarray:
@@ -292,6 +302,16 @@ class PropellerModel:
             [x, u, t, p],
             [ca.jacobian(f, x), ca.jacobian(f, u), ca.jacobian(g, x), ca.jacobian(g, u)],
         )
+        # Jacobians in the control inputs (cyclic pitch) at c = 0, built apart from the hub
+        # Jacobians above so that those stay exactly what they are without control inputs
+        c = ca.SX.sym("c", len(eq.controls))
+        fc, gc = eq.controlled_ode(x, u, c, t, p), eq.controlled_loads(x, u, c, t, p)
+        zero_c = ca.SX.zeros(c.numel())
+        self._jac_controls = ca.Function(
+            "control_jacobians",
+            [x, u, t, p],
+            [ca.substitute(ca.jacobian(fc, c), c, zero_c), ca.substitute(ca.jacobian(gc, c), c, zero_c)],
+        )
         if eq.n_states:
             res = ca.Function("trim_residual", [x, p], [eq.ode(x, ca.DM.zeros(18), 0.0, p)])
             self._rootfinder = ca.rootfinder(
@@ -352,7 +372,8 @@ class PropellerModel:
         return [m.full() for m in self._jac(trim.states, np.zeros(18), 0.0, p)]
 
     def linearize(
-        self, op: OperatingPoint, azimuth: float = 0.0, check_invariance: bool = True
+        self, op: OperatingPoint, azimuth: float = 0.0, check_invariance: bool = True, *,
+        cyclic_pitch: bool = False,
     ) -> LinearPropeller:
         """Linearise about the trim and transform to multi-blade coordinates.
 
@@ -365,6 +386,12 @@ class PropellerModel:
         check_invariance : bool
             Repeat the transform at a second azimuth and raise if the matrices differ
             (a modelling assumption check: isotropic rotor, axisymmetric flow, N >= 3).
+        cyclic_pitch : bool
+            Also expose the cyclic-pitch inputs ``pitch_1c``, ``pitch_1s`` (rad), after the six
+            hub DOFs (inputs ``x .. psi, pitch_1c, pitch_1s``). Their columns of ``B[0]``,
+            ``D[0]`` are the Jacobians in the pitch (which enters the strips' angle of attack
+            only, so ``B[1], B[2], D[1], D[2]`` are zero there); the hub-DOF columns are the
+            same numbers as without them.
 
         Returns
         -------
@@ -387,11 +414,27 @@ class PropellerModel:
                 "for N >= 3; use simulate() (and Floquet analysis) for two-bladed rotors"
             )
         azimuth = v.real_scalar("azimuth", azimuth)
+        if not isinstance(cyclic_pitch, bool | np.bool_):
+            raise TypeError(f"cyclic_pitch must be a bool, got {cyclic_pitch!r}")
         trim = self.trim(op)
         Anr, Bnr, Cnr, D = self._transformed(trim, azimuth)
+        n = Anr.shape[0]
+        B3 = Bnr.reshape(n, 3, 6).transpose(1, 0, 2)
+        D3 = D.reshape(6, 3, 6).transpose(1, 0, 2)
+        inputs = HUB_DOFS
+        checks = []
+        if cyclic_pitch:
+            Bc, Dc = self._control_columns(trim, azimuth)
+            B3 = np.concatenate([B3, np.zeros((3, n, Bc.shape[1]))], axis=2)
+            D3 = np.concatenate([D3, np.zeros((3, 6, Dc.shape[1]))], axis=2)
+            B3[0, :, 6:], D3[0, :, 6:] = Bc, Dc
+            inputs = HUB_DOFS + PITCH_INPUTS
+            if check_invariance and Anr.size:
+                Bc2 = self._control_columns(trim, azimuth + 0.6180339887)[0]
+                checks.append(("B (cyclic pitch)", Bc, Bc2))
         if check_invariance and Anr.size:
             A2, B2, C2, _ = self._transformed(trim, azimuth + 0.6180339887)
-            for name, M1, M2 in (("A", Anr, A2), ("B", Bnr, B2), ("C", Cnr, C2)):
+            for name, M1, M2 in (("A", Anr, A2), ("B", Bnr, B2), ("C", Cnr, C2), *checks):
                 scale = max(np.max(np.abs(M1)), 1e-300)
                 if np.max(np.abs(M1 - M2)) > 1e-8 * scale:
                     raise RuntimeError(
@@ -399,13 +442,12 @@ class PropellerModel:
                         "isotropic in axisymmetric flow, use Floquet analysis"
                     )
         names = self.multiblade_state_names
-        n = Anr.shape[0]
         lin = LinearPropeller(
             A=Anr,
-            B=Bnr.reshape(n, 3, 6).transpose(1, 0, 2),
+            B=B3,
             C=Cnr,
-            D=D.reshape(6, 3, 6).transpose(1, 0, 2),
-            inputs=HUB_DOFS,
+            D=D3,
+            inputs=inputs,
             outputs=HUB_LOADS,
             states=names,
             propeller=self.propeller,
@@ -426,6 +468,19 @@ class PropellerModel:
             )
         return lin
 
+    def _control_columns(self, trim: TrimResult, azimuth: float):
+        """Multi-blade ``B`` (n, 2) and ``D`` (6, 2) columns of the cyclic-pitch inputs.
+
+        The pitch inputs live in the fixed frame already (the azimuth dependence of each
+        blade's pitch is inside the equations), so only the states are transformed:
+        ``B_nr = T^-1 B`` and no ``T'`` term.
+        """
+        p = self._params(trim.op, azimuth)
+        Bc, Dc = (m.full() for m in self._jac_controls(trim.states, np.zeros(18), 0.0, p))
+        eq = self.equations
+        Tinv = mbc.state_transform(eq.n_types, eq.n_blades, azimuth, eq.n_rotor, inverse=True)
+        return Tinv @ Bc, Dc
+
     def _transformed(self, trim: TrimResult, azimuth: float):
         A, B, C, D = self._periodic_jacobians(trim, azimuth)
         eq = self.equations
@@ -441,6 +496,7 @@ class PropellerModel:
         hub_motion: Callable | None,
         t,
         *,
+        pitch: Callable | None = None,
         x0=None,
         azimuth: float = 0.0,
         rtol: float = 1e-10,
@@ -459,6 +515,12 @@ class PropellerModel:
             ``lambda t: [0, 0, 0, 0, 1e-4 * casadi.sin(20 * t), 0]``. ``None``: hub at rest.
         t : array_like, shape (n_t,)
             Increasing output times, s; integration starts at ``t[0]``.
+        pitch : callable or None
+            Cyclic pitch ``(pitch_1c(t), pitch_1s(t))``, rad: a function of the time symbol
+            returning 2 CasADi expressions, e.g. ``lambda t: [1e-4 * casadi.sin(20 * t), 0]``;
+            blade k pitches by ``pitch_1c cos psi_k + pitch_1s sin psi_k``. No derivatives are
+            needed, but CVODES resolves a discontinuity poorly: smooth steps (``erf``, ``tanh``)
+            integrate best. ``None``: no cyclic pitch (the model's equations without it).
         x0 : array_like, optional
             Initial states (blade coordinates, type-major, then the rotor-level states); the
             trim by default.
@@ -482,6 +544,7 @@ class PropellerModel:
         atol = v.real_scalar("atol", atol, low=0.0, low_open=True)
         ts = ca.SX.sym("t")
         U = hub_motion_inputs(hub_motion, ts)
+        P = None if pitch is None else pitch_inputs(pitch, ts)
         trim = self.trim(op)
         n = self.n_states
         if x0 is None:
@@ -493,9 +556,17 @@ class PropellerModel:
         U_grid = np.asarray(u_fun.map(t.size)(t[None, :]).full()).T  # (n_t, 18)
         if not np.all(np.isfinite(U_grid)):
             raise ValueError("hub_motion is not finite at some of the requested times t")
+        P_grid = None
+        if P is not None:
+            P_grid = np.asarray(ca.Function("c_of_t", [ts], [P]).map(t.size)(t[None, :]).full()).T
+            if not np.all(np.isfinite(P_grid)):
+                raise ValueError("pitch is not finite at some of the requested times t")
         if n:
             dx = ca.SX.sym("dx", n)
-            ode = eq.ode(ca.DM(trim.states) + dx, U, ts, pnum)
+            if P is None:
+                ode = eq.ode(ca.DM(trim.states) + dx, U, ts, pnum)
+            else:
+                ode = eq.controlled_ode(ca.DM(trim.states) + dx, U, P, ts, pnum)
             F = ca.integrator(
                 "sim",
                 "cvodes",
@@ -508,7 +579,11 @@ class PropellerModel:
             X_grid = trim.states[:, None] + sol["xf"].full()  # (n, n_t)
         else:
             X_grid = np.zeros((0, t.size))
-        loads = eq.loads.map(t.size)(X_grid, U_grid.T, t[None, :], np.tile(pnum[:, None], (1, t.size)))
+        p_grid = np.tile(pnum[:, None], (1, t.size))
+        if P is None:
+            loads = eq.loads.map(t.size)(X_grid, U_grid.T, t[None, :], p_grid)
+        else:
+            loads = eq.controlled_loads.map(t.size)(X_grid, U_grid.T, P_grid.T, t[None, :], p_grid)
         loads = np.asarray(loads.full()).T
         if not np.all(np.isfinite(loads)):
             raise FloatingPointError(
@@ -523,7 +598,43 @@ class PropellerModel:
             hub_motion=U_grid[:, :6],
             op=op,
             state_names=self.state_names,
+            pitch=P_grid,
         )
+
+
+def pitch_inputs(pitch, ts: ca.SX) -> ca.SX:
+    """``(pitch_1c, pitch_1s)`` (2 x 1 SX) from a user cyclic-pitch function of the time symbol ``ts``.
+
+    Raises TypeError if the function cannot be evaluated symbolically, ValueError for a wrong
+    number of values.
+    """
+    if not callable(pitch):
+        raise TypeError(
+            f"pitch must be a callable (pitch_1c(t), pitch_1s(t)) or None, got {type(pitch).__name__}")
+    try:
+        Ps = pitch(ts)
+        if isinstance(Ps, ca.Function):
+            raise TypeError
+        if isinstance(Ps, list | tuple | np.ndarray):
+            Ps = ca.vertcat(*[xi if isinstance(xi, ca.SX) else ca.SX(xi)
+                              for xi in np.ravel(np.asarray(Ps, dtype=object))])
+        Ps = ca.SX(Ps)
+    except Exception as exc:  # noqa: BLE001 - any failure means "not a CasADi expression of t"
+        raise TypeError(
+            "pitch must be a function of time written with CasADi (or numpy ufunc) operations: it "
+            f"is called with a casadi.SX time symbol and must return 2 expressions; calling it failed "
+            f"with: {exc!r}"
+        ) from exc
+    if Ps.numel() != len(PITCH_INPUTS):
+        raise ValueError(f"pitch must return {len(PITCH_INPUTS)} values {PITCH_INPUTS}, got {Ps.numel()}")
+    Ps = ca.reshape(Ps, len(PITCH_INPUTS), 1)
+    probe = np.asarray(ca.Function("probe", [ts], [Ps])(0.1234567).full(), dtype=float)
+    if not np.all(np.isfinite(probe)):
+        raise TypeError(
+            "pitch returned non-finite values for a symbolic time (functions of the math module turn "
+            "the symbol into NaN); use casadi or numpy functions (casadi.sin, numpy.exp, ...)"
+        )
+    return Ps
 
 
 def hub_motion_inputs(hub_motion, ts: ca.SX) -> ca.SX:

@@ -20,6 +20,11 @@ Variables
        followed by the aerodynamic model's rotor-level (fixed-frame) states. Type-major ordering
        makes the multi-blade transform a Kronecker product.
 ``u``  hub motion and its derivatives ``(X, X', X'')`` (18), ``X = (x, y, z, phi, theta, psi)``.
+``c``  cyclic blade pitch ``(pitch_1c, pitch_1s)`` (2), rad: blade ``k`` pitches by
+       ``pitch_1c cos psi_k + pitch_1s sin psi_k`` on top of its built-in pitch (the
+       swashplate's cyclic pitch in the hub frame). Only :attr:`PropellerEquations.controlled_ode`
+       and :attr:`~PropellerEquations.controlled_loads` take it; ``ode`` and ``loads`` are the
+       same expressions at ``c = 0`` (constant-folded, so identical to a model without it).
 ``t``  time, s.
 ``p``  ``(V, Omega, rho, psi0)``: airspeed m/s, rotor speed rad/s, density kg/m^3 and the
        azimuth origin rad (blade k sits at ``psi_k = Omega t + psi0 + 2 pi k / N``).
@@ -39,6 +44,7 @@ import numpy as np
 
 from ..aero.strip import AeroModel, RotorLoads, StripFlow, aero_model
 from ..blades import BladeFrame, StripState
+from ..labels import PITCH_INPUTS
 from ..propeller import Propeller
 
 __all__ = ["PropellerEquations", "build_equations", "rotation_matrix"]
@@ -63,6 +69,12 @@ class PropellerEquations:
         Number of blades N.
     rotor_states : tuple of str
         Names of the rotor-level (fixed-frame) states after the per-blade block.
+    controlled_ode : casadi.Function, optional
+        ``(x, u, c, t, p) -> x'`` with the control inputs ``c`` (:attr:`controls`).
+    controlled_loads : casadi.Function, optional
+        ``(x, u, c, t, p) -> F``.
+    controls : tuple of str
+        Names of the control inputs ``c`` (default the cyclic pitch ``pitch_1c, pitch_1s``, rad).
     """
 
     ode: ca.Function
@@ -70,6 +82,9 @@ class PropellerEquations:
     state_types: tuple[str, ...]
     n_blades: int
     rotor_states: tuple[str, ...] = ()
+    controlled_ode: ca.Function | None = None
+    controlled_loads: ca.Function | None = None
+    controls: tuple[str, ...] = PITCH_INPUTS
 
     @property
     def n_types(self) -> int:
@@ -178,6 +193,7 @@ def build_equations(prop: Propeller, aero: AeroModel | str) -> PropellerEquation
 
     x = ca.SX.sym("x", nt * N + nr)
     u = ca.SX.sym("u", 18)
+    c_pitch = ca.SX.sym("c", len(PITCH_INPUTS))
     t = ca.SX.sym("t")
     p = ca.SX.sym("p", N_PARAMS)
     V, Om, rho, psi0 = p[0], p[1], p[2], p[3]
@@ -216,8 +232,12 @@ def build_equations(prop: Propeller, aero: AeroModel | str) -> PropellerEquation
 
     for k in range(N):
         psi_k = Om * t + psi0 + 2.0 * math.pi * k / N
-        e_r = ca.vertcat(0, ca.cos(psi_k), ca.sin(psi_k))
-        e_t = ca.vertcat(0, -ca.sin(psi_k), ca.cos(psi_k))
+        cos_k, sin_k = ca.cos(psi_k), ca.sin(psi_k)
+        e_r = ca.vertcat(0, cos_k, sin_k)
+        e_t = ca.vertcat(0, -sin_k, cos_k)
+        # cyclic pitch of this blade (same on every strip: a rigid pitch change about the
+        # blade's axis), added to the built-in pitch in the strip's angle of attack
+        pitch_k = c_pitch[0] * cos_k + c_pitch[1] * sin_k
         qb = ca.vertcat(*[xs(i, k) for i in range(n_q)]) if n_q else ca.SX(0, 1)
         qbd = ca.vertcat(*[xs(n_q + i, k) for i in range(n_q)]) if n_q else ca.SX(0, 1)
         qbdd = qdd_sym[k * n_q : (k + 1) * n_q]
@@ -249,7 +269,7 @@ def build_equations(prop: Propeller, aero: AeroModel | str) -> PropellerEquation
             flow = StripFlow(
                 velocity=vel + V * e_x, normal=n_vec, tangent=t_vec, azimuth=psi_k,
                 airspeed=V, rotor_speed=Om, density=rho, radius=float(radii[j]),
-                chord=float(chords[j]), pitch=float(pitch[j]), **geometry,
+                chord=float(chords[j]), pitch=float(pitch[j]) + pitch_k, **geometry,
             )
             first = len(blade_types) + j * n_strip_states
             z_strip = [xs(first + i, k) for i in range(n_strip_states)]
@@ -307,10 +327,19 @@ def build_equations(prop: Propeller, aero: AeroModel | str) -> PropellerEquation
         # aerodynamic states driven by the blade accelerations (e.g. apparent mass)
         rates = ca.vertcat(rates[: 2 * n_q * N], ca.substitute(rates[2 * n_q * N :], *substitute))
 
-    ode = ca.Function("propeller_ode", [x, u, t, p], [rates], ["x", "u", "t", "p"], ["xdot"])
-    load_fn = ca.Function("propeller_loads", [x, u, t, p], [loads], ["x", "u", "t", "p"], ["F"])
+    names_c = ["x", "u", "c", "t", "p"]
+    ode_c = ca.Function("propeller_ode_controlled", [x, u, c_pitch, t, p], [rates], names_c, ["xdot"])
+    loads_c = ca.Function("propeller_loads_controlled", [x, u, c_pitch, t, p], [loads], names_c, ["F"])
+    # Without control input: c = 0 substituted, which constant-folds the pitch terms away (the
+    # expressions, and every number computed from them, are those of a model without them).
+    zero_c = ca.SX.zeros(c_pitch.numel())
+    ode = ca.Function("propeller_ode", [x, u, t, p], [ca.substitute(rates, c_pitch, zero_c)],
+                      ["x", "u", "t", "p"], ["xdot"])
+    load_fn = ca.Function("propeller_loads", [x, u, t, p], [ca.substitute(loads, c_pitch, zero_c)],
+                          ["x", "u", "t", "p"], ["F"])
     return PropellerEquations(
-        ode=ode, loads=load_fn, state_types=types, n_blades=N, rotor_states=rotor_names
+        ode=ode, loads=load_fn, state_types=types, n_blades=N, rotor_states=rotor_names,
+        controlled_ode=ode_c, controlled_loads=loads_c, controls=PITCH_INPUTS,
     )
 
 
