@@ -33,7 +33,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("rational", ("whirlrom.rational",)),
     ("structure", ("whirlrom.structure",)),
     ("coupling", ("whirlrom.coupling",)),
-    ("solvers", ("whirlrom.solvers",)),
+    ("solvers", ("whirlrom.solvers", "whirlrom.suppression")),
     ("studies", ("whirlrom.studies", "whirlrom.reference", "whirlrom.config", "whirlrom.plotting")),
     ("top", ("whirlrom.cli", "whirlrom")),
 )

@@ -160,7 +160,7 @@ def jacobian_fourier(coupled, op, z_trim, *, tol: float = 1e-11, max_samples: in
     """
     nz = coupled.n_states
     jf = coupled.symbolic["jacobian"]
-    p = coupled.propeller_model._params(op)
+    p = coupled.parameters(op)
     T = 2.0 * math.pi / op.rotor_speed
     ns = 8
     while True:
