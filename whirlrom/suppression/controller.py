@@ -107,7 +107,8 @@ def _check_proper(controller) -> HubStateSpace:
     return controller
 
 
-def peak_gain(controller: HubStateSpace, f_max_hz: float = 20.0, *, n_freq: int = 2001) -> tuple[float, float]:
+def peak_gain(controller: HubStateSpace, f_max_hz: float = 20.0, *,
+              n_freq: int = 2001) -> tuple[float, float]:
     """Largest singular value of ``K(i omega)`` over ``0 .. f_max_hz`` and where it occurs.
 
     The maximum over a uniform grid is refined by a bounded scalar search between the grid
