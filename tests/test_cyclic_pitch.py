@@ -21,7 +21,6 @@ import pytest
 from whirlrom import reference as ref
 from whirlrom.coupling import CoupledSystem
 from whirlrom.identification import identify, mirror_column
-from whirlrom.identification.pulse import Pulse
 from whirlrom.labels import HUB_DOFS, HUB_LOADS, PITCH_INPUTS, ROTATION_90, entry_scales
 from whirlrom.model import PropellerModel
 
@@ -207,8 +206,8 @@ def test_cyclic_step_simulation_follows_the_linear_step_response(wagner_rigid):
     lin = wagner_rigid.linearize(op, cyclic_pitch=True).select(inputs=PITCH_INPUTS)
     amp, t0, tau = 1e-5, 0.05, 0.02
     t = np.linspace(0.0, 0.6, 601)
-    res = wagner_rigid.simulate(op, None, t, pitch=lambda ts: [0.0, amp * 0.5 * (1 + ca.erf((ts - t0) / tau))],
-                                atol=1e-9 * amp)
+    res = wagner_rigid.simulate(op, None, t, atol=1e-9 * amp,
+                                pitch=lambda ts: [0.0, amp * 0.5 * (1 + ca.erf((ts - t0) / tau))])
 
     def u(tt):
         return np.array([0.0, amp * 0.5 * (1 + erf((tt - t0) / tau))])
