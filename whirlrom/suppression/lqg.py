@@ -13,6 +13,13 @@ measurement noise of intensity ``V``). The LQR gain ``K`` minimises
 
     x_c' = (A - B_u K - L (C_y - D_yu K)) x_c + L y,    u = -K x_c.
 
+Roll-off: an LQG controller keeps its gain up to the fastest plant poles (here the fitted
+aerodynamic lags, kHz). With ``rolloff_hz`` a first-order low-pass ``F(s) = w_r / (s + w_r)``
+on every actuated input is appended to the design plant, the LQG controller ``K_a`` is
+designed for ``P F``, and the delivered controller is ``F K_a``: the closed loop with the
+plant ``P`` is the one designed, and the controller's gain falls as ``1/s`` beyond the plant's
+fast poles.
+
 One fixed controller must serve a whole rotor-speed range, where the plant's cyclic-pitch
 gain grows with the square of the rotor speed. :func:`tune_lqg` designs on one plant for a
 set of candidate weight scalings and keeps the one with the best worst-case closed-loop
@@ -61,6 +68,7 @@ def lqg_controller(
     measured: Sequence[str] = CONTROLLER_INPUTS,
     actuated: Sequence[str] = CONTROLLER_OUTPUTS,
     disturbances: Sequence[str] | None = None,
+    rolloff_hz: float | None = None,
 ) -> HubStateSpace:
     """LQG controller ``u = K(s) y`` for a labelled plant (module notes).
 
@@ -83,11 +91,15 @@ def lqg_controller(
     disturbances : sequence of str, optional
         Plant inputs that carry the process noise; default every input that starts with
         ``Q_`` (the generalised forces of ``CoupledSystem.to_control()``).
+    rolloff_hz : float, optional
+        Corner frequency of the first-order roll-off filter on each actuated input, Hz (module
+        notes); None: none.
 
     Returns
     -------
     HubStateSpace
-        Proper controller, inputs ``measured``, outputs ``actuated``, states ``xhat.<state>``.
+        Proper controller, inputs ``measured``, outputs ``actuated``, states ``xhat.<state>``
+        (with a roll-off also ``xhat.rolloff.<input>`` and ``rolloff.<input>``).
 
     Raises
     ------
@@ -118,12 +130,31 @@ def lqg_controller(
     W = _square("process_noise", process_noise, len(iw))
     V = _square("measurement_noise", measurement_noise, len(iy))
     Bu, G, Cy, Dyu = B[:, iu], B[:, iw], C[iy], D[np.ix_(iy, iu)]
+    nu, ny = len(iu), len(iy)
+    names = tuple(f"xhat.{s}" for s in states)
+    if rolloff_hz is not None:
+        wr = 2.0 * math.pi * v.real_scalar("rolloff_hz", rolloff_hz, low=0.0, low_open=True)
+        # plant with the filter in front of the actuated inputs: states (x, x_f)
+        A = np.block([[A, Bu], [np.zeros((nu, n)), -wr * np.eye(nu)]])
+        Bu = np.vstack([np.zeros((n, nu)), wr * np.eye(nu)])
+        G = np.vstack([G, np.zeros((nu, G.shape[1]))])
+        Cy = np.hstack([Cy, Dyu])
+        Dyu = np.zeros((ny, nu))
+        Q = np.block([[Q, np.zeros((n, nu))], [np.zeros((nu, n)), np.zeros((nu, nu))]])
+        names += tuple(f"xhat.rolloff.{lab}" for lab in actuated)
     Klqr, _, _ = control.lqr(A, Bu, Q, R)
     L, _, _ = control.lqe(A, G, Cy, W, V)
     Klqr, L = np.asarray(Klqr), np.asarray(L)
     Ac = A - Bu @ Klqr - L @ (Cy - Dyu @ Klqr)
-    return controller_state_space(Ac, L, -Klqr, np.zeros((len(iu), len(iy))), inputs=measured,
-                                  outputs=actuated, states=tuple(f"xhat.{s}" for s in states))
+    Bc, Cc, Dc = L, -Klqr, np.zeros((nu, ny))
+    if rolloff_hz is not None:
+        # deliver F K_a: the filter states follow the LQG output
+        na = Ac.shape[0]
+        Ac = np.block([[Ac, np.zeros((na, nu))], [wr * Cc, -wr * np.eye(nu)]])
+        Bc = np.vstack([Bc, wr * Dc])
+        Cc = np.hstack([np.zeros((nu, na)), np.eye(nu)])
+        names += tuple(f"rolloff.{lab}" for lab in actuated)
+    return controller_state_space(Ac, Bc, Cc, Dc, inputs=measured, outputs=actuated, states=names)
 
 
 @dataclass(frozen=True, eq=False)
