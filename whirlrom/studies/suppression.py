@@ -370,7 +370,8 @@ def _figures(out: Path, table, K, decays, s: SuppressionSettings) -> None:
 
 
 def main(argv=None) -> dict:
-    """Command-line body of ``studies/active_suppression.py`` (``--out DIR``, ``--n-speeds N``).
+    """Command-line body of ``studies/active_suppression.py`` (``--out DIR``, ``--n-speeds N``,
+    ``--decay-duration T``, ``--measurement-noise a,b,...``).
 
     Parameters
     ----------
@@ -388,8 +389,14 @@ def main(argv=None) -> dict:
     parser.add_argument("--out", default="study-output/active_suppression", help="output folder")
     parser.add_argument("--n-speeds", type=int, default=12, help="points of the reference sweep")
     parser.add_argument("--decay-duration", type=float, default=4.0, help="free-decay length, s")
+    parser.add_argument("--measurement-noise", default=None,
+                        help="comma-separated measurement-noise intensities the tuning tries "
+                             "(default 1e-10 .. 1e-6, nine values)")
     args = parser.parse_args(argv)
-    s = SuppressionSettings(n_speeds=args.n_speeds, decay_duration=args.decay_duration)
+    extra = {}
+    if args.measurement_noise:
+        extra["measurement_noise"] = tuple(float(x) for x in args.measurement_noise.split(",") if x.strip())
+    s = SuppressionSettings(n_speeds=args.n_speeds, decay_duration=args.decay_duration, **extra)
     summary = run_active_suppression(args.out, s, progress=True)
     print(f"{'Omega/nominal':>13s} {'open loop':>10s} {'closed (exact)':>15s} {'closed (ROM)':>13s}")
     for r in summary["sweep"]:

@@ -17,8 +17,8 @@ Roll-off: an LQG controller keeps its gain up to the fastest plant poles (here t
 aerodynamic lags, kHz). With ``rolloff_hz`` a first-order low-pass ``F(s) = w_r / (s + w_r)``
 on every actuated input is appended to the design plant, the LQG controller ``K_a`` is
 designed for ``P F``, and the delivered controller is ``F K_a``: the closed loop with the
-plant ``P`` is the one designed, and the controller's gain falls as ``1/s`` beyond the plant's
-fast poles.
+plant ``P`` is the one designed, and the controller's gain falls as ``1/s^2`` (instead of the
+``1/s`` of a strictly proper LQG controller) beyond the plant's fast poles.
 
 One fixed controller must serve a whole rotor-speed range, where the plant's cyclic-pitch
 gain grows with the square of the rotor speed. :func:`tune_lqg` designs on one plant for a
