@@ -151,12 +151,15 @@ def _free_decay(model, structure, controller, op, s: SuppressionSettings, exact_
     dev_u = float(np.max(np.abs(sim.controls - u_lin)) / np.max(np.abs(u_lin)))
     # decay rate and frequency of the free decay: matrix pencil on theta, psi from 0.25 s on
     # (after the fast aerodynamic transients), against the least-damped closed-loop whirl mode
-    sel = t >= 0.25
     dt = float(t[1] - t[0])
     band = cl.band(s.damping_band_hz)
     osc = band[np.abs(band.imag) > 1.0]
-    order = min(2 * osc.size, 8)
-    mp = matrix_pencil(sim.q[sel], dt, order=max(order, 2))
+    # the record ends where the slowest predicted whirl mode has decayed to 1e-7 (beyond that
+    # the samples hold integration noise only)
+    t_end = 0.25 + math.log(1e7) / max(-float(np.max(osc.real)), 1e-9)
+    sel = (t >= 0.25) & (t <= t_end)
+    # the oscillatory modes of the band plus room for four real (aerodynamic-lag) poles
+    mp = matrix_pencil(sim.q[sel], dt, order=2 * osc.size + 4)
     lam_id = np.asarray(mp.poles)
     amp = np.abs(np.asarray(mp.amplitudes)).max(axis=0)
     # the slowest identified oscillation that carries more than 1 % of the largest amplitude
