@@ -30,6 +30,7 @@ from .rational import PropellerROM, fit_rom
 from .solvers import era, g_method, mac, matrix_pencil, pk_solve, pk_sweep, track_modes
 from .structure import ModalStructure, Pylon2DOF
 from .studies.case import WhirlCase
+from .studies.maps import StabilityMap, stability_map
 from .studies.sweep import (
     FlutterPoint,
     FlutterSweep,
@@ -87,6 +88,8 @@ __all__ = [
     "SweepContext",
     "register_method",
     "registered_methods",
+    "stability_map",
+    "StabilityMap",
 ]
 
 _LAZY = {

@@ -51,7 +51,7 @@ log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, eq=False)
-class CoupledTrim:
+class CoupledTrim(v.FrozenPickle):
     """Steady state of the coupled system: static structural deflection ``q`` under the steady
     hub loads, blade states of the propeller trim, all in one state vector ``z``.
 
@@ -72,9 +72,13 @@ class CoupledTrim:
     q: np.ndarray
     hub_loads: np.ndarray
 
+    def __post_init__(self):
+        for name in ("z", "q", "hub_loads"):
+            object.__setattr__(self, name, v.frozen_array(getattr(self, name)))
+
 
 @dataclass(frozen=True, eq=False)
-class CoupledSimulation:
+class CoupledSimulation(v.FrozenPickle):
     """Time histories of the coupled nonlinear model.
 
     Parameters
@@ -108,6 +112,17 @@ class CoupledSimulation:
     controller_states: np.ndarray | None = None
     controls: np.ndarray | None = None
     control_names: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        for name in ("t", "q", "q_dot", "blade_states", "hub_motion"):
+            object.__setattr__(self, name, v.frozen_array(getattr(self, name)))
+        object.__setattr__(self, "dofs", tuple(self.dofs))
+        n_t = np.shape(self.t)[0]
+        xc = np.zeros((n_t, 0)) if self.controller_states is None else self.controller_states
+        u = np.zeros((n_t, len(self.control_names))) if self.controls is None else self.controls
+        object.__setattr__(self, "controller_states", v.frozen_array(xc))
+        object.__setattr__(self, "controls", v.frozen_array(u))
+        object.__setattr__(self, "control_names", tuple(self.control_names))
 
 
 class CoupledPropellerModel:
