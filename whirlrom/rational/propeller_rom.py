@@ -26,7 +26,7 @@ from .. import _eigen
 from .. import _validation as v
 from .. import io as wio
 from ..hub_model import HubStateSpace
-from ..labels import DOF_UNITS, HUB_DOFS, HUB_LOADS, LOAD_UNITS, entry_unit
+from ..labels import HUB_LOADS, INPUT_UNITS, LOAD_UNITS, PROPELLER_INPUTS, entry_unit
 from ..propeller import OperatingPoint
 from ..transfer_matrix import TransferMatrix
 from .accuracy import FitAccuracy, _accuracy, error_scales
@@ -131,7 +131,8 @@ class PropellerROM(v.FrozenPickle):
     D : ndarray, shape (3, p, m)
         ``D0, D1, D2``: loads per unit hub motion, velocity and acceleration.
     inputs : tuple of str
-        Hub DOF labels of the ``m`` inputs.
+        Labels of the ``m`` inputs: hub DOFs, and the cyclic-pitch inputs ``pitch_1c``,
+        ``pitch_1s`` (whose ``D1``, ``D2`` columns are zero, see :func:`fit_rom`).
     outputs : tuple of str
         Load labels of the ``p`` outputs.
     poles : ndarray of complex, shape (n_poles,)
@@ -166,7 +167,7 @@ class PropellerROM(v.FrozenPickle):
 
     def __post_init__(self):
         set_ = object.__setattr__
-        inputs = v.label_tuple("inputs", self.inputs, HUB_DOFS)
+        inputs = v.label_tuple("inputs", self.inputs, PROPELLER_INPUTS)
         outputs = v.label_tuple("outputs", self.outputs, HUB_LOADS)
         p, m = len(outputs), len(inputs)
         A = v.real_array("A", self.A)
@@ -428,7 +429,7 @@ class PropellerROM(v.FrozenPickle):
             Destination; an existing file is replaced only if writing succeeds.
         """
         out_u = [LOAD_UNITS[o] for o in self.outputs]
-        in_u = [DOF_UNITS[i] for i in self.inputs]
+        in_u = [INPUT_UNITS[i] for i in self.inputs]
         entry = np.array([[entry_unit(o, i) for i in self.inputs] for o in self.outputs], dtype=object)
         d_units = np.array([[[f"{uo}{q}/{ui}" for ui in in_u] for uo in out_u]
                             for q in ("", " s", " s^2")], dtype=object)
@@ -479,7 +480,7 @@ class PropellerROM(v.FrozenPickle):
             inputs = wio.read_strings(f, "inputs")
             outputs = wio.read_strings(f, "outputs")
             try:
-                inputs = v.label_tuple("inputs", inputs, HUB_DOFS)
+                inputs = v.label_tuple("inputs", inputs, PROPELLER_INPUTS)
                 outputs = v.label_tuple("outputs", outputs, HUB_LOADS)
             except (TypeError, ValueError) as exc:
                 raise wio.InvalidContentError(fname, str(exc)) from exc

@@ -42,12 +42,14 @@ def _pole_groups(poles: np.ndarray):
     return groups
 
 
-def _lstsq_refit(s, H, poles, groups, rights, n_poly, ew):
+def _lstsq_refit(s, H, poles, groups, rights, n_poly, ew, poly_mask=None):
     """Left factors and polynomial terms for fixed poles and fixed right factors.
 
     ``H(s) ~ sum_k L_k V_k / (s - a_k) (+ conjugates) + sum_q D_q s^q`` is linear in the left
     factors ``L_k`` (p, rho_k) and ``D_q``: the "refit C, D with A, B fixed" step, solved in
     real arithmetic per output row with the entry weights ``ew`` (one QR per input column).
+    ``poly_mask`` (n_poly, m) bool, optional: the polynomial terms ``D_q[:, j]`` that are
+    unknowns; the others are held at zero (inputs without derivative terms).
 
     Returns ``(residues (n_poles, p, m), polynomial (n_poly, p, m))``.
     """
@@ -64,11 +66,15 @@ def _lstsq_refit(s, H, poles, groups, rights, n_poly, ew):
                 t1, t2 = np.outer(e1, V[q]), np.outer(e2, np.conj(V[q]))
                 cols += [t1 + t2, 1j * (t1 - t2)]
     n_pole_cols = len(cols)
+    free = []                                       # (q, j) of each polynomial unknown
     for q in range(n_poly):
         for j in range(m):
+            if poly_mask is not None and not poly_mask[q, j]:
+                continue
             c = np.zeros((n, m), complex)
             c[:, j] = s**q
             cols.append(c)
+            free.append((q, j))
     Mf = np.stack(cols, axis=-1)                    # (n, m, K)
     K = Mf.shape[-1]
     norm = np.sqrt(np.sum(np.abs(Mf) ** 2, axis=(0, 1)))
@@ -101,11 +107,16 @@ def _lstsq_refit(s, H, poles, groups, rights, n_poly, ew):
             L = (blk[0::2] + 1j * blk[1::2]).T                          # (p, rho)
             residues[g[0]] = L @ V
             residues[g[1]] = np.conj(residues[g[0]])
-    poly = X[n_pole_cols:].reshape(n_poly, m, p).transpose(0, 2, 1) if n_poly else np.zeros((0, p, m))
+    if poly_mask is None:
+        poly = X[n_pole_cols:].reshape(n_poly, m, p).transpose(0, 2, 1) if n_poly else np.zeros((0, p, m))
+    else:
+        poly = np.zeros((n_poly, p, m))
+        for row, (q, j) in enumerate(free):
+            poly[q, :, j] = X[n_pole_cols + row]
     return residues, poly
 
 
-def _truncate_ranks(s, H, poles, residues, polynomial, scale, ew, allowed):
+def _truncate_ranks(s, H, poles, residues, polynomial, scale, ew, allowed, poly_mask=None):
     """Reduce residue ranks where the refitted model stays within ``allowed``.
 
     Every residue is factored by the SVD of ``diag(r) R diag(c)`` (``r_i c_j ~ 1 / scale_ij``,
@@ -113,6 +124,8 @@ def _truncate_ranks(s, H, poles, residues, polynomial, scale, ew, allowed):
     discarded tails are cheapest first), the smallest rank is kept for which the model, with
     the left factors and the polynomial terms refitted by :func:`_lstsq_refit` (right factors,
     i.e. ``A`` and ``B``, fixed), has a per-entry error within ``allowed`` on the samples.
+
+    ``poly_mask``: the free polynomial terms of :func:`_lstsq_refit` (None: all).
 
     Returns ``(residues, polynomial, ranks per pole)``; the inputs unchanged if no rank drops.
     """
@@ -147,7 +160,7 @@ def _truncate_ranks(s, H, poles, residues, polynomial, scale, ew, allowed):
             trial = list(rank)
             trial[k] = rho
             trial_rights = [V[:q] for V, q in zip(rights, trial, strict=True)]
-            res, poly = _lstsq_refit(s, H, poles, groups, trial_rights, n_poly, ew)
+            res, poly = _lstsq_refit(s, H, poles, groups, trial_rights, n_poly, ew, poly_mask)
             if error(res, poly) <= allowed:
                 rank, best = trial, (res, poly)
                 break
@@ -167,8 +180,11 @@ def _allowed_error(e_fit: float, tol: float) -> float:
     return e_fit
 
 
-def _realise(s, H, model, scales, ew, *, rank_tol, tol):
-    """Realise a rational fit; returns ``(ss, residues, states per pole)``."""
+def _realise(s, H, model, scales, ew, *, rank_tol, tol, poly_mask=None):
+    """Realise a rational fit; returns ``(ss, residues, states per pole)``.
+
+    ``poly_mask``: the polynomial terms the rank-truncation refits may use (None: all).
+    """
     poles = np.asarray(model.poles, complex)
     residues = np.asarray(model.residues, complex)
     polynomial = np.asarray(model.polynomial, float)
@@ -176,7 +192,7 @@ def _realise(s, H, model, scales, ew, *, rank_tol, tol):
     if rank_tol == "auto":
         e_fit = float(np.max(np.max(np.abs(model.evaluate(s) - H), axis=0) / scales[0]))
         residues, polynomial, ranks = _truncate_ranks(s, H, poles, residues, polynomial,
-                                                      scales[0], ew, _allowed_error(e_fit, tol))
+                                                      scales[0], ew, _allowed_error(e_fit, tol), poly_mask)
         poly[: polynomial.shape[0]] = polynomial
         # the truncated residues have exact rank: a tight threshold finds it again
         ss = realize(poles, residues, poly, rank_tol=1e-10)

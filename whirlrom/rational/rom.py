@@ -30,6 +30,16 @@ after four orders without a 10 % improvement of the best error, and keeps the be
 fit is then realised with its residue ranks reduced in the same metric
 (:mod:`whirlrom.rational.rank_truncation`) and its delivered accuracy recorded.
 
+Inputs without derivative terms
+-------------------------------
+The cyclic-pitch inputs ``pitch_1c``, ``pitch_1s`` act on the loads without ``s`` or ``s^2``
+terms (``docs/cyclic_pitch.md#no-pitch-rate-terms``): their columns are fitted with ``D0`` only
+(``D1 = D2 = 0`` exactly), the residues and polynomial terms being solved by linear least
+squares with the vector-fitting poles fixed (the same step as the rank-truncation refit), so
+that the ROM's pitch inputs stay proper and pass through
+:meth:`whirlrom.coupling.CoupledSystem.to_control`. The hub-DOF columns are fitted as before
+(with pitch columns present they are refitted in that same least-squares step).
+
 Where the parts live
 --------------------
 :mod:`whirlrom.rational.propeller_rom` holds the ROM value (:class:`PropellerROM`,
@@ -41,6 +51,7 @@ minimal realisation with rank reduction; this module fits and re-exports their p
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import numbers
@@ -53,12 +64,13 @@ import numpy as np
 from .. import _validation as v
 from .. import io as wio
 from .._threads import blas_confined
+from ..labels import PITCH_INPUTS
 from ..transfer_matrix import TransferMatrix
 from ..warnings import FitWarning, StabilityWarning
 from .accuracy import FitAccuracy, _accuracy, error_scales
 from .minimum_state import minimum_state_fit
 from .propeller_rom import KIND, SCHEMA_VERSION, PoleTable, PropellerROM, _unstable
-from .rank_truncation import _realise
+from .rank_truncation import _lstsq_refit, _pole_groups, _realise
 from .roger import roger_fit
 from .vector_fit import _check_polynomial_order, _n_real_equations, vector_fit
 
@@ -156,6 +168,7 @@ def fit_rom(
     polynomial_order : {2, 1, 0, None}
         Polynomial part ``D0 + D1 s + D2 s^2`` up to this power (``None``: strictly proper).
         Hub spectra need 2: blade inertia (``D2``, mass-like) and aerodynamic damping (``D1``).
+        Cyclic-pitch columns get ``D0`` at most (module notes).
     tol : float
         Target of the per-entry relative error ``max_k |err_ij| / scale_ij`` on the samples
         (:mod:`whirlrom.rational.accuracy`), > 0. A :class:`~whirlrom.warnings.FitWarning`
@@ -240,11 +253,17 @@ def fit_rom(
         return float(np.max(np.max(np.abs(model.evaluate(s) - H), axis=0) / scales[0]))
 
     n_poly = _check_polynomial_order(polynomial_order)
+    # inputs without derivative terms (cyclic pitch): D1, D2 held at zero in their columns
+    proper_cols = [j for j, lab in enumerate(tm.inputs) if lab in PITCH_INPUTS]
+    poly_mask = None
+    if proper_cols and n_poly > 1:
+        poly_mask = np.ones((n_poly, m), bool)
+        poly_mask[1:, proper_cols] = False
     if method == "vf":
         if lag_poles is not None:
             raise ValueError("lag_poles applies to method='roger' or 'minimum-state' only; vector "
                              "fitting places its poles itself (use n_poles)")
-        fit_one = _vf_fitter(s, H, polynomial_order, stable, ew, opts)
+        fit_one = _vf_fitter(s, H, polynomial_order, stable, ew, opts, poly_mask)
         n_eq = _n_real_equations(s)
         orders = ([n_req] if n_req != "auto" else
                   list(range(2, max(2, min(max_poles, (n_eq - n_poly) // 2)) + 1, 2)))
@@ -254,6 +273,11 @@ def fit_rom(
                 f"method={method!r} fits spectra on the imaginary axis only, but tm is sampled at "
                 f"s = a + i omega with a = tm.abscissa = {tm.abscissa:g} 1/s (exponential window); "
                 "use method='vf', which fits any sample points")
+        if poly_mask is not None:
+            raise ValueError(
+                f"method={method!r}: the cyclic-pitch columns {[tm.inputs[j] for j in proper_cols]} "
+                "need a fit without s and s^2 terms, which only method='vf' provides (or use "
+                "polynomial_order=0, or select the hub-DOF columns with tm.select(inputs=...))")
         time_scale = v.real_scalar("time_scale", time_scale, low=0.0, low_open=True)
         if lag_poles is not None:
             beta = v.real_array("lag_poles", np.atleast_1d(lag_poles), ndim=1)
@@ -286,7 +310,7 @@ def fit_rom(
             break
 
     model = best
-    ss, residues, ranks = _realise(s, H, model, scales, ew, rank_tol=rank_tol, tol=tol)
+    ss, residues, ranks = _realise(s, H, model, scales, ew, rank_tol=rank_tol, tol=tol, poly_mask=poly_mask)
     # the accuracy of the state space actually delivered (not of the pole-residue fit)
     accuracy = _accuracy(ss.transfer_s(s), H, scales, tm.outputs, tm.inputs, tm.omega,
                          tm.abscissa)
@@ -357,9 +381,18 @@ def _plain(x):
         return repr(x)
 
 
-def _vf_fitter(s, H, polynomial_order, stable, ew, opts):
+def _vf_fitter(s, H, polynomial_order, stable, ew, opts, poly_mask=None):
     def fit(N):
-        return vector_fit(s, H, N, polynomial_order, stable=stable, entry_weights=ew, **opts)
+        model = vector_fit(s, H, N, polynomial_order, stable=stable, entry_weights=ew, **opts)
+        if poly_mask is None:
+            return model
+        # residues and polynomial terms again with the poles fixed, the masked terms held at 0
+        poles = np.asarray(model.poles, complex)
+        groups = _pole_groups(poles)
+        m = H.shape[2]
+        rights = [np.eye(m, dtype=complex) for _ in groups]
+        residues, poly = _lstsq_refit(s, H, poles, groups, rights, poly_mask.shape[0], ew, poly_mask)
+        return dataclasses.replace(model, residues=residues, polynomial=poly)
     return fit
 
 
