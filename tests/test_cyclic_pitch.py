@@ -278,3 +278,42 @@ def test_coupled_system_passes_the_pitch_through(wagner_rigid):
     G0 = np.asarray(sys.C[:2] @ np.linalg.solve(-sys.A, sys.B[:, 2:]))
     # observed 4e-15 relative: the two solves differ by round-off
     assert np.max(np.abs(G0 - q_static)) < 2e-14 * np.max(np.abs(q_static))
+
+
+@pytest.fixture(scope="module")
+def pitch_spectra(wagner_rigid):
+    op = ref.operating_point()
+    return identify(wagner_rigid, op, dofs="in-plane+pitch")
+
+
+def test_fit_rom_keeps_the_pitch_columns_without_rate_terms(wagner_rigid, pitch_spectra, tmp_path):
+    """The ROM of the identified spectra has the pitch inputs, exactly zero D1, D2 there, and
+    matches the exact linearisation (hub and pitch columns); it survives a file round trip."""
+    from whirlrom.rational import PropellerROM, fit_rom
+
+    op = ref.operating_point()
+    rom = fit_rom(pitch_spectra, tol=1e-5)
+    assert rom.inputs == ("y", "z", "theta", "psi", "pitch_1c", "pitch_1s")
+    assert not np.any(rom.D[1:, :, 4:]) and np.any(rom.D[1:, :, :4])
+    He = wagner_rigid.linearize(op, cyclic_pitch=True).select(inputs=rom.inputs).transfer(pitch_spectra.omega)
+    err = np.abs(rom.transfer(pitch_spectra.omega) - He).max(axis=0) / entry_scales(He, rom.inputs)
+    # observed 1.7e-6 on the samples (fit) and 2.4e-6 against the exact spectra (fit plus the
+    # identification error of ~1e-6)
+    assert rom.error.max() < 1e-5 and err.max() < 1e-5, (rom.error.max(), err.max())
+    rom.save(tmp_path / "rom.h5")
+    back = PropellerROM.load(tmp_path / "rom.h5")
+    assert back.inputs == rom.inputs and np.array_equal(back.D, rom.D)
+    # the ROM couples like the exact model: pitch inputs pass through, and the free problem's
+    # critical whirl eigenvalue agrees (observed 3.4e-7 relative)
+    cs_rom = CoupledSystem(ref.pylon("rigid"), rom, op)
+    cs_ex = CoupledSystem(ref.pylon("rigid"), wagner_rigid.linearize(op), op)
+    assert cs_rom.to_control().input_labels == ["Q_theta", "Q_psi", "pitch_1c", "pitch_1s"]
+    lam_r, lam_e = cs_rom.critical_mode().eigenvalues[0], cs_ex.critical_mode().eigenvalues[0]
+    assert abs(lam_r - lam_e) < 2e-6 * abs(lam_e)
+
+
+def test_fit_rom_refuses_pitch_columns_with_real_lag_fits(pitch_spectra):
+    from whirlrom.rational import fit_rom
+
+    with pytest.raises(ValueError, match="cyclic-pitch columns"):
+        fit_rom(pitch_spectra, method="roger")
