@@ -230,3 +230,23 @@ def test_study_script_writes_a_controller_that_the_exact_model_confirms(tmp_path
         # 1e-4 relative; the cyclic pitch stays within the linear-prediction amplitude
         assert d["decay_rate_error"] < 1e-2, d
         assert d["max_cyclic_pitch_deg"] == pytest.approx(d["max_cyclic_pitch_deg_linear"], rel=2e-2)
+
+
+def test_results_are_read_only(nominal_plant):
+    from whirlrom.suppression import tune_lqg
+
+    K = _rate_controller(150.0)
+    cl = close_loop(nominal_plant, K)
+    P = nominal_plant.to_control()
+    n = P.nstates
+    Q = np.zeros((n, n))
+    Q[:2, :2] = ref.pylon("rigid").K
+    tun = tune_lqg(P, [P], Q, candidates=[{"control_weight": 1e-2, "process_noise": 1.0,
+                                           "measurement_noise": 1e-8}])
+    assert tun.choice == 0 and tun.feasible[0] and tun.controller is not None
+    for arr in (cl.A, cl.B, cl.C, cl.D, cl.eigenvalues, cl.band(), tun.peak_gain, tun.min_damping,
+                tun.spectral_abscissa, tun.feasible, K.A):
+        with pytest.raises(ValueError):
+            arr.flat[0] = 0
+    with pytest.raises(AttributeError):
+        cl.A = None

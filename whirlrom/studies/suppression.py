@@ -73,7 +73,8 @@ class SuppressionSettings:
     decay_amplitude_deg : float
         Initial pylon pitch of the free decays, deg.
     decay_duration : float
-        Length of the free-decay simulations, s.
+        Length of the free-decay simulations, s (also simulated without control, for the
+        figure).
     decay_samples : int
         Output samples of each free decay.
     fit_tol : float
@@ -92,7 +93,7 @@ class SuppressionSettings:
     required_from: float = 0.5
     decay_speed_factors: tuple = (1.0, 1.2)
     decay_amplitude_deg: float = 1.0
-    decay_duration: float = 4.0
+    decay_duration: float = 2.0
     decay_samples: int = 2001
     fit_tol: float = 1e-5
 
@@ -141,6 +142,7 @@ def _free_decay(model, structure, controller, op, s: SuppressionSettings, exact_
     coupled = CoupledPropellerModel(structure, model, controller)
     sim = coupled.simulate(op, t, q0=q0, rtol=1e-9, atol=1e-10)
     wall = time.perf_counter() - t0
+    open_loop = CoupledPropellerModel(structure, model).simulate(op, t, q0=q0, rtol=1e-9, atol=1e-10)
     cl = close_loop(exact_plant, controller)
     X = _linear_free_decay(cl, 2, q0, t)
     n_plant = exact_plant.nstates
@@ -166,11 +168,14 @@ def _free_decay(model, structure, controller, op, s: SuppressionSettings, exact_
     live = (lam_id.imag > 1.0) & (amp > 1e-2 * amp.max())
     dominant = lam_id[live][int(np.argmax(lam_id[live].real))]
     predicted = osc[int(np.argmin(np.abs(osc - dominant)))]
+    late = t >= 0.05  # after the controller's first response to the initial offset
     return {
         "rotor_speed": float(op.rotor_speed),
         "initial_pitch_deg": s.decay_amplitude_deg,
         "max_cyclic_pitch_deg": float(np.degrees(np.max(np.abs(sim.controls)))),
         "max_cyclic_pitch_deg_linear": float(np.degrees(np.max(np.abs(u_lin)))),
+        "max_cyclic_pitch_deg_after_50ms": float(np.degrees(np.max(np.abs(sim.controls[late])))),
+        "open_loop_amplitude_ratio_at_end": float(np.max(np.abs(open_loop.q[-50:])) / q0[0]),
         "identified_eigenvalue": [float(dominant.real), float(dominant.imag)],
         "predicted_eigenvalue": [float(predicted.real), float(predicted.imag)],
         "decay_rate": float(-dominant.real),
@@ -181,6 +186,7 @@ def _free_decay(model, structure, controller, op, s: SuppressionSettings, exact_
         "final_amplitude_ratio": float(np.max(np.abs(sim.q[-50:])) / q0[0]),
         "wall_time_s": wall,
         "_t": t, "_q": sim.q, "_u": sim.controls, "_q_lin": q_lin, "_u_lin": u_lin,
+        "_q_open": open_loop.q,
     }
 
 
@@ -274,7 +280,8 @@ def run_active_suppression(out, settings: SuppressionSettings | None = None, *,
         d = _free_decay(model, structure, K, op, s, exact)
         decays.append(d)
         say(f"free decay at {f:g} x nominal: decay rate {d['decay_rate']:.4f} 1/s (linear "
-            f"{d['predicted_decay_rate']:.4f}), max cyclic pitch {d['max_cyclic_pitch_deg']:.3f} deg")
+            f"{d['predicted_decay_rate']:.4f}), max cyclic pitch {d['max_cyclic_pitch_deg']:.3f} deg "
+            f"({d['max_cyclic_pitch_deg_after_50ms']:.3f} deg after 50 ms)")
     req_rows = [r for r in table if r["required"]]
     summary = {
         "case": case.name,
@@ -334,7 +341,9 @@ def _figures(out: Path, table, K, decays, s: SuppressionSettings) -> None:
     ax.plot(fh, sv[:, 0], color="k", lw=1.6, label="largest singular value")
     for i, o in enumerate(K.outputs):
         for j, inp in enumerate(K.inputs):
-            ax.plot(fh, np.abs(G[:, i, j]), lw=0.9, label=f"|{o} / {inp}|")
+            # the near-axisymmetric design gives |K_11| ~ |K_22|, |K_12| ~ |K_21|: dashes show both
+            ax.plot(fh, np.abs(G[:, i, j]), lw=2.2 if i == 0 else 0.9, ls="-" if i == 0 else "--",
+                    label=f"|{o} / {inp}|")
     ax.axhline(s.gain_limit, color="C3", ls=":",
                label=f"limit {s.gain_limit:g} rad/rad (0-{s.gain_band_hz:g} Hz)")
     ax.axvspan(0, s.gain_band_hz, color="C3", alpha=0.06)
@@ -351,6 +360,7 @@ def _figures(out: Path, table, K, decays, s: SuppressionSettings) -> None:
     for k, d in enumerate(decays):
         t = d["_t"]
         a0, a1 = axes[0, k], axes[1, k]
+        a0.plot(t, np.degrees(d["_q_open"][:, 0]), color="0.7", lw=0.8, label="theta without control")
         for j, name in enumerate(("theta", "psi")):
             a0.plot(t, np.degrees(d["_q"][:, j]), color=f"C{j}", label=f"{name} nonlinear")
             a0.plot(t, np.degrees(d["_q_lin"][:, j]), color="k", ls=":", lw=0.9,
@@ -362,6 +372,8 @@ def _figures(out: Path, table, K, decays, s: SuppressionSettings) -> None:
         a0.set_title(f"free decay at {d['rotor_speed'] / ref.ROTOR_SPEED:g} x nominal: decay rate "
                      f"{d['decay_rate']:.3f} 1/s (linear {d['predicted_decay_rate']:.3f})", fontsize=9)
         a0.set_ylabel("pylon angle (deg)")
+        lim = 1.6 * s.decay_amplitude_deg
+        a0.set_ylim(-lim, lim)
         a1.set_ylabel("cyclic pitch (deg)")
         a1.set_xlabel("time (s)")
         for a in (a0, a1):
@@ -391,7 +403,7 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="study-output/active_suppression", help="output folder")
     parser.add_argument("--n-speeds", type=int, default=12, help="points of the reference sweep")
-    parser.add_argument("--decay-duration", type=float, default=4.0, help="free-decay length, s")
+    parser.add_argument("--decay-duration", type=float, default=2.0, help="free-decay length, s")
     parser.add_argument("--measurement-noise", default=None,
                         help="comma-separated measurement-noise intensities the tuning tries "
                              "(default 1e-10 .. 1e-6, nine values)")

@@ -29,6 +29,7 @@ from scipy.optimize import minimize_scalar
 
 from .. import _validation as v
 from ..hub_model import HubStateSpace
+from ..io.files import _set_mode
 from ..labels import INPUT_UNITS, PITCH_INPUTS
 
 __all__ = [
@@ -179,6 +180,7 @@ def save_controller(path, controller: HubStateSpace) -> None:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
+        _set_mode(tmp, str(path))  # the permissions a plain open() would give
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
