@@ -241,8 +241,13 @@ def test_results_are_read_only(nominal_plant):
     n = P.nstates
     Q = np.zeros((n, n))
     Q[:2, :2] = ref.pylon("rigid").K
-    tun = tune_lqg(P, [P], Q, candidates=[{"control_weight": 1e-2, "process_noise": 1.0,
-                                           "measurement_noise": 1e-8}])
+    cand = [{"control_weight": 1e-2, "process_noise": 1.0, "measurement_noise": 1e-8}]
+    # this stiffness-only weight gives a peak gain of 5.1 rad/rad: infeasible under the default
+    # limit of 2 (an explicit "no controller"), feasible under 10
+    none = tune_lqg(P, [P], Q, candidates=cand)
+    assert none.controller is None and none.choice == -1 and not none.feasible[0]
+    assert none.peak_gain[0] > 2.0 and none.spectral_abscissa[0, 0] < 0
+    tun = tune_lqg(P, [P], Q, candidates=cand, gain_limit=10.0)
     assert tun.choice == 0 and tun.feasible[0] and tun.controller is not None
     for arr in (cl.A, cl.B, cl.C, cl.D, cl.eigenvalues, cl.band(), tun.peak_gain, tun.min_damping,
                 tun.spectral_abscissa, tun.feasible, K.A):
