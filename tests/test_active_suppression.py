@@ -226,10 +226,14 @@ def test_study_script_writes_a_controller_that_the_exact_model_confirms(tmp_path
     for row in summary["sweep"]:
         assert row["stable_exact"] and row["closed_loop_spectral_abscissa_exact"] < 0
     for d in summary["free_decay"]:
-        # nonlinear decay rate against the linear closed loop (1 deg pylon pitch): observed
-        # 1e-4 relative; the cyclic pitch stays within the linear-prediction amplitude
-        assert d["decay_rate_error"] < 1e-2, d
-        assert d["max_cyclic_pitch_deg"] == pytest.approx(d["max_cyclic_pitch_deg_linear"], rel=2e-2)
+        # nonlinear decay rate (matrix pencil of the record) against the least-damped whirl mode
+        # of the linear closed loop, 1 deg pylon pitch: observed 2.2e-6 (1.0 x), 6.6e-6 (1.2 x)
+        assert d["decay_rate_error"] < 3e-5, d
+        # whole histories: observed 2.3e-4, 2.8e-4 of the peak (the kinematic nonlinearity at
+        # 1 deg); the largest pitch agrees to 4e-7
+        assert d["deviation_from_linear"] < 1e-3, d
+        assert d["max_cyclic_pitch_deg"] == pytest.approx(d["max_cyclic_pitch_deg_linear"], rel=2e-6)
+        assert d["max_cyclic_pitch_deg"] < 2.0 * d["initial_pitch_deg"]
 
 
 def test_results_are_read_only(nominal_plant):
