@@ -241,6 +241,18 @@ def test_pulse_identified_pitch_columns_match_the_exact_ones(wagner_rigid, mirro
     assert err.max() < 4e-6
 
 
+def test_harmonic_identification_of_a_pitch_column(wagner_rigid):
+    """The stepped-sine method (static ramp at 0, sines at 25 and 150 rad/s) on pitch_1c."""
+    from whirlrom.identification import Harmonic
+
+    op = ref.operating_point()
+    tm = identify(wagner_rigid, op, Harmonic(omega=[0.0, 25.0, 150.0]), dofs=("pitch_1c",), mirror=False)
+    He = wagner_rigid.linearize(op, cyclic_pitch=True).select(inputs=("pitch_1c",)).transfer(tm.omega)
+    err = np.abs(tm.H - He).max(axis=0) / entry_scales(He, ("pitch_1c",))
+    # observed 1.4e-8: the sine projection after the settle time
+    assert err.max() < 1e-7, err.max()
+
+
 def test_simulate_checks_the_pitch_history(wagner_rigid):
     op = ref.operating_point()
     t = np.linspace(0.0, 0.01, 3)
