@@ -34,8 +34,13 @@ from whirlrom.warnings import IdentificationWarning, StabilityWarning, WhirlromW
 
 OMEGA = np.linspace(0.0, 2.0 * math.pi * ref.BAND_HZ, ref.N_FREQUENCIES)
 IN_PLANE = ("y", "z", "theta", "psi")
-# Acceptance tolerance of DESIGN.md rung 3 (identification vs exact spectra).
-TOL = 1e-3
+# The acceptance limit of identification vs exact spectra is 1e-3 (a ceiling, not a
+# tolerance): the tests below assert a few times the error each comparison shows with the
+# default symmetric (+A/-A) pulse, so that a tenfold regression fails. The one-sided pulse
+# (Pulse(symmetric=False)) carries the O(A) even-order error, 8e-5 (rigid) and 1.3e-4 (flap)
+# at the default 1e-6 amplitude, and fails them.
+# observed max entry error of the default pulse vs exact: rigid 9.6e-7, flap 3.0e-6
+TOL_PULSE = {"rigid": 5e-6, "flap": 1e-5}  # 5.2x and 3.4x
 # Harmonic frequencies: indices on the reference grid (spacing 2 pi 90 / 1100 rad/s), so the
 # pulse spectra are compared there without interpolation: 0 (static), 19 rad/s, 61.7 rad/s,
 # 111.6 rad/s (the flap blades' regressing cyclic mode at 111.9 rad/s), 144.5 rad/s (1/rev),
@@ -89,7 +94,8 @@ def _errors(H_id: np.ndarray, H_ex: np.ndarray, inputs, H_scale: np.ndarray | No
             if _vanishes(load, dof):
                 top = max(peak[k, j] for k in kind if not _vanishes(HUB_LOADS[k], dof))
                 # the reason for the other reference: the exact entry is round-off
-                assert peak[i, j] <= 1e-9 * top, (load, dof, peak[i, j], top)
+                # (observed 6.3e-14 of the column's largest entry; 1e-12 = 16x)
+                assert peak[i, j] <= 1e-12 * top, (load, dof, peak[i, j], top)
                 rel[i, j] = err[i, j] / top
             else:
                 rel[i, j] = err[i, j] / peak[i, j]
@@ -130,9 +136,10 @@ def test_laplace_samples_equal_geometric_series():
     q = np.exp(-(s + c) * dt)
     closed = dt * (1 - q**n) / (1 - q)
     got = laplace_samples(np.column_stack([x, 2 * x]), dt, s)
-    # round-off of the block products only (each block offset is a direct exponential)
-    assert np.max(np.abs(got[:, 0] - closed) / np.abs(closed)) < 1e-11
-    assert np.allclose(got[:, 1], 2 * closed, rtol=1e-11, atol=0)
+    # round-off of the block products only (each block offset is a direct exponential):
+    # observed 1.1e-14; 1e-13 = 9x
+    assert np.max(np.abs(got[:, 0] - closed) / np.abs(closed)) < 1e-13
+    assert np.allclose(got[:, 1], 2 * closed, rtol=1e-13, atol=0)
 
 
 def test_gaussian_pulse_spectrum_equals_closed_form():
@@ -149,11 +156,12 @@ def test_gaussian_pulse_spectrum_equals_closed_form():
     closed = tau * math.sqrt(2 * math.pi) * np.exp(-((w * tau) ** 2) / 2 - 1j * w * t0)
     # the pulse spectrum is negligible beyond the 900 Hz Nyquist frequency, so the rectangle
     # rule is exact up to the truncated tails (1e-12 of the peak by construction) and
-    # round-off: 1e-11 of |U(0)| (measured 9e-14)
+    # round-off: observed 9.1e-14 of |U(0)|; 1e-12 = 11x (the tails' own bound)
     err = np.max(np.abs(laplace_samples(g, p.step, 1j * w) - closed))
-    assert err < 1e-11 * abs(closed[0])
+    assert err < 1e-12 * abs(closed[0])
     ratio = abs(np.exp(-((2 * math.pi * p.f_max_hz * tau) ** 2) / 2))
-    assert ratio == pytest.approx(p.band_ratio, rel=1e-12)
+    # observed 5.2e-16 (round-off of the width formula); 5e-15 = 10x
+    assert ratio == pytest.approx(p.band_ratio, rel=5e-15)
 
 
 def test_rotation_relation_holds_for_exact_spectra():
@@ -161,12 +169,14 @@ def test_rotation_relation_holds_for_exact_spectra():
     # 90 deg rotation, R_F H = H R_X, and mirror_column rebuilds the z and psi columns
     H = _linear("flap").transfer(OMEGA[::50])
     RF, RX = rotation_matrix(HUB_LOADS), rotation_matrix(HUB_DOFS)
-    assert np.max(np.abs(RF @ H - H @ RX)) < 1e-12 * np.abs(H).max()
+    # round-off of the linearisation: observed 1.5e-15 of max |H|; 1e-14 = 7x
+    assert np.max(np.abs(RF @ H - H @ RX)) < 1e-14 * np.abs(H).max()
     for src, dst in (("y", "z"), ("theta", "psi")):
         image, col = mirror_column(H[:, :, HUB_DOFS.index(src)], src)
         assert image == dst
         exact = H[:, :, HUB_DOFS.index(dst)]
-        assert np.max(np.abs(col - exact)) < 1e-12 * np.abs(exact).max()
+        # observed 2.4e-14 of the column's largest entry (round-off); 2e-13 = 8x
+        assert np.max(np.abs(col - exact)) < 2e-13 * np.abs(exact).max()
 
 
 # ----------------------------------------------------------------------------------------
@@ -179,9 +189,9 @@ def test_pulse_in_plane_block_matches_exact(blade):
     assert tm.H.shape == (ref.N_FREQUENCIES, 6, 4)
     assert np.array_equal(tm.omega, OMEGA)
     rel = _errors(tm.H, _exact(blade, IN_PLANE), IN_PLANE)
-    # acceptance 1e-3; measured ~8e-5 (rigid, Mz/y) and ~1.3e-4 (flap, Fy/theta): the
-    # even-order kinematic nonlinearity at the default 1e-6 amplitude
-    assert rel.max() <= TOL, rel
+    # see TOL_PULSE: the symmetric pulse leaves the O(A^2) remainder and the integration
+    # error; the one-sided pulse's O(A) even-order term (8e-5 / 1.3e-4) fails here
+    assert rel.max() <= TOL_PULSE[blade], rel
     prov = tm.provenance
     assert prov["method"] == "pulse" and prov["aero"] == "wagner"
     assert prov["blade_model"] == blade and prov["model"] == ref.propeller(blade)
@@ -199,7 +209,8 @@ def test_all_six_columns_match_exact(op):
     assert tm.inputs == HUB_DOFS
     assert tm.provenance["settings"]["perturbed"] == ("x", "y", "phi", "theta")
     rel = _errors(tm.H, _exact("rigid", HUB_DOFS), HUB_DOFS)
-    assert rel.max() <= TOL, rel
+    # observed 9.6e-7 (the in-plane block; the axial x, phi columns are below it)
+    assert rel.max() <= TOL_PULSE["rigid"], rel
 
 
 def test_incidence_thrust_case_matches_exact(op):
@@ -209,33 +220,40 @@ def test_incidence_thrust_case_matches_exact(op):
     assert lin.trim.thrust > 100.0  # a real thrust case (N)
     tm = _clean_identify(_model("rigid", 5.0), op)
     rel = _errors(tm.H, _exact("rigid", IN_PLANE, incidence_deg=5.0), IN_PLANE)
-    assert rel.max() <= TOL, rel
+    # observed 1.2e-6; 5e-6 = 4x
+    assert rel.max() <= 5e-6, rel
 
 
 @pytest.mark.slow
 def test_incidence_thrust_case_flap_matches_exact(op):
     tm = _clean_identify(_model("flap", 5.0), op)
     rel = _errors(tm.H, _exact("flap", IN_PLANE, incidence_deg=5.0), IN_PLANE)
-    assert rel.max() <= TOL, rel
+    # observed 7.3e-6 (the thrust case's coning adds nonlinearity); 3e-5 = 4x
+    assert rel.max() <= 3e-5, rel
 
 
 def test_one_minus_cosine_pulse_matches_exact(op):
     tm = _clean_identify(_model("rigid"), op, Pulse(shape="one-minus-cosine"))
     rel = _errors(tm.H, _exact("rigid", IN_PLANE), IN_PLANE)
-    assert rel.max() <= TOL, rel
+    # observed 3.1e-7; 1.5e-6 = 5x
+    assert rel.max() <= 1.5e-6, rel
 
 
 def test_symmetric_pulse_cancels_even_order_error(op):
-    # at 1e-4 the one-sided pulse carries the O(A) even-order error (~8e-3, beyond the
-    # acceptance); +A/-A leaves O(A^2) plus the integration floor
+    # at 1e-4 the one-sided pulse carries the O(A) even-order error (observed 7.6e-3, beyond
+    # the acceptance); +A/-A leaves O(A^2) plus the integration floor (observed 9.8e-7)
     amp = {"y": 1e-4, "theta": 1e-4}
     ex = _exact("rigid", IN_PLANE)
     one = identify(_model("rigid"), op, Pulse(amplitude=amp, symmetric=False))
     sym = _clean_identify(_model("rigid"), op, Pulse(amplitude=amp, symmetric=True))
     e_one = _errors(one.H, ex, IN_PLANE).max()
     e_sym = _errors(sym.H, ex, IN_PLANE).max()
-    assert e_one > TOL  # the nonlinearity the option is for is really there at this amplitude
-    assert e_sym <= 1e-4 and e_sym < e_one / 50, (e_one, e_sym)
+    # the nonlinearity the option is for is really there at this amplitude (a lower bound,
+    # 1.5x below the observed 7.6e-3: 100 times the one-sided error at the default 1e-6)
+    assert e_one > 5e-3, e_one
+    # 5e-6 = 5x the observed 9.8e-7; the cancellation (observed e_one / e_sym = 7800) by a
+    # factor 1000 at least
+    assert e_sym <= 5e-6 and e_sym < e_one / 1000, (e_one, e_sym)
 
 
 def test_record_extended_in_chunks_from_the_tail(op):
@@ -245,26 +263,32 @@ def test_record_extended_in_chunks_from_the_tail(op):
     res = pulse_columns(_model("rigid"), op, Pulse(), ("theta",), OMEGA, decay_rate=1e4)
     rec = res.records["theta"]
     assert rec.n_simulations >= 2 and rec.tail <= Pulse().decay_tol
-    assert np.allclose(np.diff(rec.t), Pulse().step, rtol=1e-9, atol=0)
+    # observed 5.6e-14 (round-off of the time grid); 1e-12 = 18x
+    assert np.allclose(np.diff(rec.t), Pulse().step, rtol=1e-12, atol=0)
     rel = _errors(res.columns["theta"][:, :, None], _exact("rigid", ("theta",)), ("theta",))
-    assert rel.max() <= TOL, rel
+    # observed 5.0e-7 (as the single record: the chunks join without a seam); 3e-6 = 6x
+    assert rel.max() <= 3e-6, rel
 
 
 # ----------------------------------------------------------------------------------------
 # 2. harmonic samples
 # ----------------------------------------------------------------------------------------
+# observed harmonic vs exact: rigid 6.7e-6, flap 3.4e-6 (the transient left after the settle
+# time); pulse vs harmonic the same (the harmonic error dominates)
+TOL_HARMONIC = {"rigid": 3e-5, "flap": 1.5e-5}  # 4.5x and 4.4x
+
+
 def _check_harmonic(blade, op):
     w = OMEGA[HARMONIC_INDEX]
     tm_h = _clean_identify(_model(blade), op, Harmonic(omega=w))
     assert tm_h.provenance["method"] == "harmonic" and tm_h.n_freq == len(w) >= 8
     H_band = _exact(blade, IN_PLANE)
     rel = _errors(tm_h.H, H_band[HARMONIC_INDEX], IN_PLANE, H_scale=H_band)
-    # acceptance 1e-3; measured ~7e-6: transient left after the settle time and tolerances
-    assert rel.max() <= TOL, rel
+    assert rel.max() <= TOL_HARMONIC[blade], rel
     # the pulse spectra agree with the harmonic samples at those frequencies (two methods)
     tm_p = _pulse_tm(blade)
     rel_p = _errors(tm_p.H[HARMONIC_INDEX], tm_h.H, IN_PLANE, H_scale=H_band)
-    assert rel_p.max() <= TOL, rel_p
+    assert rel_p.max() <= TOL_HARMONIC[blade], rel_p
 
 
 def test_harmonic_samples_match_exact_and_pulse_rigid(op):
@@ -285,7 +309,9 @@ def _check_mirror(blade, op):
     assert direct.provenance["settings"]["mirrored"] == {}
     mirrored = _pulse_tm(blade)
     rel = _errors(mirrored.H, direct.H, IN_PLANE, H_scale=_exact(blade, IN_PLANE))
-    assert rel.max() <= TOL, rel
+    # observed 4.2e-7 (rigid), 2.5e-7 (flap): the two runs' nonlinear and integration errors
+    # differ, the rotation itself is exact; 2e-6 = 5x and 8x
+    assert rel.max() <= 2e-6, rel
 
 
 def test_mirrored_columns_equal_direct_rigid(op):
@@ -315,6 +341,7 @@ def test_large_amplitude_fails_linearity_check(op):
 def test_linearity_estimate_predicts_the_error(op):
     # the half-amplitude estimate (2 |H_A - H_A/2|) against the true error vs the exact H:
     # at 1e-4 the O(A) term dominates the error, so the two agree to its O(A^2) remainder
+    # (observed est / true = 1.0005; 5e-3 = 10x)
     amp = 1e-4
     with pytest.warns(IdentificationWarning, match="linear range"):
         tm = identify(
@@ -322,10 +349,10 @@ def test_linearity_estimate_predicts_the_error(op):
         )
     est = tm.provenance["diagnostics"]["linearity_error"]["y"]
     true = _errors(tm.H, _exact("rigid", ("y",)), ("y",)).max()
-    assert 0.8 < est / true < 1.25, (est, true)
-    # at the default amplitude the check passes silently
+    assert abs(est / true - 1) < 5e-3, (est, true)
+    # at the default amplitude the check passes silently (observed estimate 8.5e-7)
     tm0 = _clean_identify(_model("rigid"), op, dofs=("y",), check_linearity=True)
-    assert tm0.provenance["diagnostics"]["linearity_error"]["y"] < TOL
+    assert tm0.provenance["diagnostics"]["linearity_error"]["y"] < 5e-6
 
 
 def test_f_max_beyond_nyquist_raises():
@@ -389,7 +416,8 @@ def test_exponential_window_samples_h_at_a_plus_i_omega(op):
     cols = [HUB_DOFS.index(d) for d in IN_PLANE]
     H_s = lin.transfer_s(a + 1j * OMEGA)[:, :, cols]
     rel = _errors(tm.H, H_s, IN_PLANE)
-    assert rel.max() <= TOL, rel
+    # observed 2.3e-6; 1e-5 = 4x
+    assert rel.max() <= 1e-5, rel
 
 
 # ----------------------------------------------------------------------------------------
