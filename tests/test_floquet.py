@@ -40,14 +40,17 @@ def test_floquet_exponents_equal_exact_linearisation(coupled_case, rotor_speed):
     # every exponent maps to a distinct exact eigenvalue (one-to-one)
     assert len({complex(m) for m in match}) == exact.size
     rel = np.abs(fl.exponents - match) / np.abs(match)
-    # acceptance 1e-6; the integration tolerance (1e-12) gives ~1e-9
-    assert np.max(rel) < 1e-6
+    # the integration tolerance (1e-12) sets the error: observed 1.3e-10 (rigid, 70 rad/s) to
+    # 1.9e-9 (flap, 70 rad/s); 1e-8 = 5x (the acceptance limit 1e-6 is the ceiling)
+    assert np.max(rel) < 1e-8
     freq_exact = np.abs(match.imag)
     oscillatory = freq_exact > 1e-6 * np.max(freq_exact)
     rel_f = np.abs(np.abs(fl.exponents.imag) - freq_exact)[oscillatory] / freq_exact[oscillatory]
-    assert np.max(rel_f) < 1e-6
+    # observed 4.6e-10 (rigid) to 6.1e-9 (flap, 70 rad/s); 3e-8 = 5x
+    assert np.max(rel_f) < 3e-8
     # the equivalent system is time-invariant (N = 3): each Floquet mode is one harmonic
-    assert np.min(fl.harmonic_share) > 1 - 1e-6
+    # (observed 1 - share = 2.6e-12 rigid, 2.8e-9 flap; 1e-8 = 3.6x)
+    assert np.min(fl.harmonic_share) > 1 - 1e-8
     for lab in ("backward whirl", "forward whirl"):
         assert lab in fl.labels
     if blade == "flap":
@@ -65,8 +68,9 @@ def test_variational_and_cvodes_sensitivities_agree():
     a = floquet_analysis(coupled, op, n_samples=12)
     b = floquet_analysis(coupled, op, n_samples=12, method="cvodes", rtol=1e-11, atol=1e-13)
     mb = _closest(b.exponents, a.exponents)
-    # both integrate to ~1e-11; 1e-8 leaves room for CVODES' looser sensitivity error control
-    assert np.max(np.abs(a.exponents - mb) / np.abs(mb)) < 1e-8
+    # both integrate to ~1e-11; observed 1.2e-10 (CVODES' sensitivity error control);
+    # 1e-9 = 8x
+    assert np.max(np.abs(a.exponents - mb) / np.abs(mb)) < 1e-9
 
 
 def test_floquet_rejects_rotor_at_rest():
@@ -80,7 +84,11 @@ def test_floquet_rejects_rotor_at_rest():
 @pytest.mark.parametrize("rotor_speed, stable", [(70.0, True), (130.0, False)])
 def test_nonlinear_coupled_free_decay_damping(rotor_speed, stable):
     """Damping of the least-damped mode extracted (matrix pencil) from a nonlinear coupled
-    simulation after a small pylon disturbance equals the exact eigenvalue's to 5 %."""
+    simulation after a small pylon disturbance equals the exact eigenvalue's.
+
+    The kinematic nonlinearity of a free decay puts its even-order part into other harmonics;
+    the shift of the fundamental's eigenvalue is O(amp^2) ~ 1e-8, which is what both
+    comparisons see."""
     pm = PropellerModel(ref.propeller("rigid"), "wagner")
     pylon = ref.pylon("rigid")
     op = ref.operating_point(rotor_speed)
@@ -92,11 +100,13 @@ def test_nonlinear_coupled_free_decay_damping(rotor_speed, stable):
     coupled = CoupledPropellerModel(pylon, pm)
     dt = 1.0 / 200.0
     t = np.arange(0.0, 6.0, dt)
-    amp = 1e-4  # rad: small, so that the kinematic nonlinearity is ~1e-4 of the response
+    amp = 1e-4  # rad: small, so that the eigenvalue shift of the nonlinearity is O(amp^2)
     sim = coupled.simulate(op, t, q0=[amp, 0.0], atol=1e-9 * amp)
     sel = t >= 0.5  # the aerodynamic lag modes (|Re| > 10 1/s) have decayed by then
     y = np.column_stack([sim.q[sel], sim.q_dot[sel] / 20.0])
     res = matrix_pencil(y, dt, order=8)
     j = int(np.argmin(np.abs(res.poles - lam_ref)))
-    assert abs(res.poles[j] - lam_ref) < 1e-3 * abs(lam_ref)
-    assert res.damping_ratio[j] == pytest.approx(zeta_ref, rel=0.05)
+    # observed |dlambda| / |lambda| 4.5e-10 (70 rad/s) and 1.1e-9 (130 rad/s); 5e-9 = 4.6x
+    assert abs(res.poles[j] - lam_ref) < 5e-9 * abs(lam_ref)
+    # observed 4.0e-8 and 4.1e-8 relative (zeta 0.0044 and -0.0156); 2e-7 = 5x
+    assert res.damping_ratio[j] == pytest.approx(zeta_ref, rel=2e-7)
