@@ -13,7 +13,7 @@ from whirlrom import reference as ref
 from whirlrom.coupling import CoupledSystem
 from whirlrom.model import PropellerModel
 from whirlrom.structure.rigid_rotor import with_rigid_rotor
-from whirlrom.studies.sweep import SweepContext, flutter_sweep
+from whirlrom.studies.sweep import SweepContext, flutter_sweep, solve_point
 from whirlrom.warnings import WhirlromWarning
 
 
@@ -42,9 +42,11 @@ def test_no_aerodynamics_whirl_frequencies_equal_gyroscopic_closed_form(method):
     backward = -a + np.sqrt(a**2 + K / I)
     w_bw = 2 * math.pi * res.frequency_hz[:, res.mode("backward whirl")]
     w_fw = 2 * math.pi * res.frequency_hz[:, res.mode("forward whirl")]
-    np.testing.assert_allclose(w_bw, backward, rtol=1e-9)
-    np.testing.assert_allclose(w_fw, forward, rtol=1e-9)
-    assert np.allclose(res.damping_ratio, 0.0, atol=1e-12)
+    # round-off of the eigen-solution: observed 3.1e-15 (exact) and 2.9e-15; 3e-14 = 10x
+    np.testing.assert_allclose(w_bw, backward, rtol=3e-14)
+    np.testing.assert_allclose(w_fw, forward, rtol=3e-14)
+    # observed 4.6e-15; 5e-14 = 11x
+    assert np.allclose(res.damping_ratio, 0.0, rtol=0, atol=5e-14)
     assert res.flutter_points == []
 
 
@@ -56,25 +58,48 @@ def test_exact_and_floquet_flutter_points_agree_rigid_wagner():
     pe, pf = exact.onset, floq.onset
     assert pe is not None and pf is not None
     assert pe.mode == pf.mode == "backward whirl"
-    # acceptance 0.1 %; both are root-found to 1e-7 and the exponents agree to ~1e-9
-    assert pf.rotor_speed == pytest.approx(pe.rotor_speed, rel=1e-6)
-    assert pf.frequency_hz == pytest.approx(pe.frequency_hz, rel=1e-6)
+    # Both are root-found to rtol 1e-8 (the default of the exact methods), which bounds their
+    # difference by 2e-8 (the acceptance limit 0.1 % is the ceiling). Observed 5.9e-16 and
+    # 1.2e-14 only because both root finds take the same iterates; the sharp comparison is the
+    # eigenvalue at the same speed below.
+    assert pf.rotor_speed == pytest.approx(pe.rotor_speed, rel=2e-8)
+    assert pf.frequency_hz == pytest.approx(pe.frequency_hz, rel=2e-8)
     assert pe.airspeed == pytest.approx(ref.ADVANCE_RATIO * pe.rotor_speed * ref.TIP_RADIUS, rel=1e-14)
-    # the flutter point is a zero of the exact damping (not read off the grid)
+    # the flutter point is a zero of the exact damping (not read off the grid): observed
+    # 1.9e-11; the root-finding tolerance (1e-8 Omega, d zeta / d Omega ~ 3e-4 s) bounds it
+    # by 3e-10, so 1e-9
     op = case.operating_point(pe.rotor_speed)
     cs = CoupledSystem(case.structure, ctx.model.linearize(op), op)
-    assert abs(cs.critical_mode().damping_ratio[0]) < 1e-6
+    assert abs(cs.critical_mode().damping_ratio[0]) < 1e-9
+    # and Floquet's backward-whirl exponent at that speed is the exact eigenvalue: observed
+    # 2.3e-15 relative; 2e-14 = 9x
+    fl = solve_point(ctx, "floquet", pe.rotor_speed)
+    lam_f = fl.eigenvalues[list(fl.labels).index("backward whirl")]
+    lam_e = cs.critical_mode().eigenvalues[0]
+    assert abs(lam_f - lam_e) < 2e-14 * abs(lam_e), (lam_f, lam_e)
 
 
 def test_houbolt_reed_flutter_equals_quasi_steady_model():
     """Quasi-steady aerodynamics: flutter from the Houbolt-Reed derivatives (theodorsen=False)
-    equals flutter of the quasi-steady CasADi model coupled exactly, to 1e-6."""
+    equals flutter of the quasi-steady CasADi model coupled exactly."""
     case = ref.case("rigid", aero="quasi-steady", n_speeds=8)
-    exact = flutter_sweep(case, "exact").onset
-    hr = flutter_sweep(case, "houbolt_reed", options={"theodorsen": False}).onset
+    ctx = SweepContext(case)
+    exact = flutter_sweep(case, "exact", context=ctx).onset
+    hr = flutter_sweep(case, "houbolt_reed", context=ctx, options={"theodorsen": False}).onset
     assert exact.mode == hr.mode == "backward whirl"
-    assert hr.rotor_speed == pytest.approx(exact.rotor_speed, rel=1e-6)
-    assert hr.frequency_hz == pytest.approx(exact.frequency_hz, rel=1e-6)
+    # both root-found to rtol 1e-8: 2e-8 bounds the difference (observed 1.8e-14 and 1.6e-15,
+    # the same iterates); the eigenvalues at one speed are the sharp comparison
+    assert hr.rotor_speed == pytest.approx(exact.rotor_speed, rel=2e-8)
+    assert hr.frequency_hz == pytest.approx(exact.frequency_hz, rel=2e-8)
+    lam = [
+        c.eigenvalues[list(c.labels).index("backward whirl")]
+        for c in (
+            solve_point(ctx, "houbolt_reed", exact.rotor_speed, {"theodorsen": False}),
+            solve_point(ctx, "exact", exact.rotor_speed),
+        )
+    ]
+    # closed form vs symbolic Jacobians: observed 6.4e-16 relative; 1e-14 = 16x (round-off)
+    assert abs(lam[0] - lam[1]) < 1e-14 * abs(lam[1]), lam
 
 
 def test_rigid_blades_with_mass_equal_massless_blades_on_structure_with_their_inertia():
@@ -94,7 +119,8 @@ def test_rigid_blades_with_mass_equal_massless_blades_on_structure_with_their_in
         ).eigenvalues
         e1 = np.sort_complex(e1)
         matched = np.array([e2[np.argmin(np.abs(e2 - x))] for x in e1])
-        assert np.max(np.abs(matched - e1) / np.abs(e1)) < 1e-8
+        # round-off of two 52-state eigenproblems: observed 7.7e-15; 1e-13 = 13x
+        assert np.max(np.abs(matched - e1) / np.abs(e1)) < 1e-13
 
 
 def test_general_modal_route_of_rigid_rotor_equals_pylon_route():
@@ -135,26 +161,47 @@ def test_top_level_names():
 
 
 # --------------------------------------------------------------------- identification-based methods
+# pk, g and cfrf are root-found to rtol 1e-9 here (default 1e-6) so that the comparison sees the
+# methods' error on the identified spectra rather than the root finder's tolerance
+_TIGHT_ROOT = {"pk": 1e-9, "g": 1e-9, "cfrf": 1e-9}
+
+
 @pytest.fixture(scope="module")
 def rigid_sweeps():
     """All methods on one shared context (the identified spectra are reused across methods)."""
     case = ref.case("rigid", n_speeds=6)
     ctx = SweepContext(case)
-    return {m: flutter_sweep(case, m, context=ctx) for m in ("exact", "floquet", "rom", "pk", "g", "cfrf")}
+    return {
+        m: flutter_sweep(case, m, context=ctx, flutter_rtol=_TIGHT_ROOT.get(m))
+        for m in ("exact", "floquet", "rom", "pk", "g", "cfrf")
+    }
 
 
 @pytest.mark.slow
 def test_rigid_wagner_flutter_points_agree_across_methods(rigid_sweeps):
-    """Acceptance: rom, exact and floquet agree to 0.1 % on the flutter rotor speed and
-    frequency; pk and g within 1 %; the unstable mode is the backward whirl."""
+    """rom, floquet, pk, g and cfrf against the exact coupled linearisation on the flutter
+    rotor speed and frequency; the unstable mode is the backward whirl. The acceptance limits
+    (0.1 % for rom and floquet, 1 % for pk and g) are ceilings; the tolerances are a few times
+    what each method shows."""
     ref_pt = rigid_sweeps["exact"].onset
     assert ref_pt.mode == "backward whirl"
-    for method, tol in (("floquet", 1e-3), ("rom", 1e-3), ("pk", 1e-2), ("g", 1e-2), ("cfrf", 1e-2)):
+    tolerances = {
+        # (rotor speed, frequency). floquet: both root-found to rtol 1e-8 (observed 5.9e-14,
+        # 1.2e-14: the same iterates), so 2e-8 is the root finders' bound
+        "floquet": (2e-8, 2e-8),
+        # the ROM's fit error (1.8e-5 on the spectra): observed 3.2e-5 and 5.3e-6
+        "rom": (1e-4, 3e-5),
+        # the identified spectra (error 1e-6): observed 4.1e-8 and 9.0e-9 with rtol 1e-9
+        "pk": (2e-7, 5e-8),
+        "g": (2e-7, 5e-8),
+        "cfrf": (2e-7, 5e-8),
+    }
+    for method, (tol_speed, tol_freq) in tolerances.items():
         p = rigid_sweeps[method].onset
         assert p is not None, method
         assert p.mode == "backward whirl", method
-        assert p.rotor_speed == pytest.approx(ref_pt.rotor_speed, rel=tol), method
-        assert p.frequency_hz == pytest.approx(ref_pt.frequency_hz, rel=tol), method
+        assert p.rotor_speed == pytest.approx(ref_pt.rotor_speed, rel=tol_speed), method
+        assert p.frequency_hz == pytest.approx(ref_pt.frequency_hz, rel=tol_freq), method
 
 
 def _structure_with_axial_dof():
@@ -171,9 +218,10 @@ def _structure_with_axial_dof():
 @pytest.mark.slow
 @pytest.mark.parametrize("axial", [False, True])
 def test_flap_modes_found_by_cfrf_and_rom(axial):
-    """Flap blades: cfrf and rom find both cyclic flap modes within 1 % of the exact coupled
-    linearisation; the collective flap mode appears only when the structure moves the hub
-    axially (it is reactionless for pitch and yaw)."""
+    """Flap blades: cfrf and rom find both cyclic flap modes at the frequencies of the exact
+    coupled linearisation (the 1 % acceptance limit is the ceiling; the tolerances are a few
+    times what each method shows); the collective flap mode appears only when the structure
+    moves the hub axially (it is reactionless for pitch and yaw)."""
     from whirlrom.studies.sweep import solve_point
 
     case = ref.case("flap")
@@ -185,14 +233,20 @@ def test_flap_modes_found_by_cfrf_and_rom(axial):
     exact = solve_point(ctx, "exact", om)
     freqs = dict(zip(exact.labels, exact.frequency_hz, strict=False))
     assert {"regressive flap", "progressive flap", "collective flap"} <= set(freqs)
+    # observed: cfrf (pole fit of the coupled FRF) up to 3.4e-5 (progressive flap, axial
+    # structure), rom up to 1.7e-7
+    tolerance = {"cfrf": 1.5e-4, "rom": 1e-6}
     for method in ("cfrf", "rom"):
         got = solve_point(ctx, method, om)
         found = dict(zip(got.labels, got.frequency_hz, strict=False))
         for mode in ("regressive flap", "progressive flap"):
             assert mode in found, (method, got.labels)
-            assert found[mode] == pytest.approx(freqs[mode], rel=0.01), (method, mode)
+            assert found[mode] == pytest.approx(freqs[mode], rel=tolerance[method]), (method, mode)
         if axial:
             assert "collective flap" in found, (method, got.labels)
-            assert found["collective flap"] == pytest.approx(freqs["collective flap"], rel=0.01)
+            # observed 2.4e-6 (cfrf) and 8.0e-8 (rom)
+            assert found["collective flap"] == pytest.approx(
+                freqs["collective flap"], rel=tolerance[method]
+            ), method
         else:
             assert "collective flap" not in found, (method, got.labels)
