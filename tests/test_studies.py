@@ -3,18 +3,29 @@ that they cannot rot; their numbers are checked against the exact reference wher
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 import whirlrom
 from whirlrom import cli
 from whirlrom import reference as ref
+from whirlrom.coupling import CoupledSystem
+from whirlrom.identification.houbolt_reed import houbolt_reed
+from whirlrom.model import PropellerModel
 
 ROOT = Path(__file__).resolve().parents[1]
+DATA = Path(__file__).resolve().parent / "data"
+# The sweeps root-find the flutter points of the exact methods to rtol 1e-8: that bounds how far
+# a script's exact onset may lie from the independent root below (observed 5.7e-10 rigid,
+# 5.4e-10 flap; frequencies 1.1e-10 and 1.6e-10).
+EXACT_ROOT_RTOL = 1e-8
 
 
 def _script(name):
@@ -24,17 +35,54 @@ def _script(name):
     return mod
 
 
+def _backward_whirl_root(coupled_at, lo=60.0, hi=130.0):
+    """Flutter rotor speed and frequency (Hz) where the backward whirl of ``coupled_at(om)``
+    crosses zero damping, root-found here to 1e-12 rad/s (independent of the sweeps)."""
+
+    def bw(om):
+        return coupled_at(om).structural_modes().by_label("backward whirl")
+
+    root = brentq(lambda om: bw(om).damping_ratio[0], lo, hi, xtol=1e-12, rtol=1e-15)
+    return root, bw(root).omega[0] / (2 * math.pi)
+
+
+@functools.cache
+def exact_onset(blade: str):
+    """The exact coupled linearisation's flutter point on the reference sweep line."""
+    model = PropellerModel(ref.propeller(blade), "wagner")
+
+    def coupled(om):
+        op = ref.operating_point(om)
+        return CoupledSystem(ref.pylon(blade), model.linearize(op), op)
+
+    return _backward_whirl_root(coupled)
+
+
+@functools.cache
+def houbolt_reed_onset_rigid():
+    """Flutter point of the Theodorsen-corrected Houbolt-Reed derivatives, rigid blades."""
+
+    def coupled(om):
+        op = ref.operating_point(om)
+        hr = houbolt_reed(ref.propeller("rigid"), op, theodorsen=True)
+        return CoupledSystem(ref.pylon("rigid"), hr, op)
+
+    return _backward_whirl_root(coupled)
+
+
 def test_spectra_rigid_script(tmp_path):
     res = _script("spectra_rigid").main(["--out", str(tmp_path)])
     assert res["figure"].exists()
-    # pulse identification and the ROM against the exact spectra (an independent path)
-    assert res["errors"]["pulse"] < 1e-3 and res["errors"]["rom"] < 1e-3
+    # pulse identification and the ROM against the exact spectra (an independent path): the
+    # acceptance limit is 1e-3; observed 9.6e-7 (pulse) and 1.8e-5 (the ROM's fit); 5x
+    assert res["errors"]["pulse"] < 5e-6 and res["errors"]["rom"] < 1e-4
 
 
 def test_spectra_flap_script(tmp_path):
     res = _script("spectra_flap").main(["--out", str(tmp_path), "--n-harmonic", "2", "--no-fit"])
     assert res["figure"].exists()
-    assert res["errors"]["harmonic"] < 1e-3 and res["errors"]["pulse"] < 1e-3
+    # observed 3.8e-5 (two harmonic samples, one near a flap resonance) and 3.0e-6 (pulse)
+    assert res["errors"]["harmonic"] < 1.5e-4 and res["errors"]["pulse"] < 1e-5
 
 
 def test_sweep_rigid_script(tmp_path):
@@ -42,7 +90,17 @@ def test_sweep_rigid_script(tmp_path):
         ["--out", str(tmp_path), "--n-speeds", "4", "--methods", "exact,houbolt_reed"]
     )
     assert res["figure"].exists() and not res["errors"]
-    assert res["sweeps"]["exact"].onset.mode == "backward whirl"
+    onset = res["sweeps"]["exact"].onset
+    assert onset.mode == "backward whirl"
+    # the script's onset is the zero of the exact damping (independent root find, no sweep)
+    speed, f_hz = exact_onset("rigid")
+    assert onset.rotor_speed == pytest.approx(speed, rel=EXACT_ROOT_RTOL)
+    assert onset.frequency_hz == pytest.approx(f_hz, rel=EXACT_ROOT_RTOL)
+    # and the Houbolt-Reed onset that of the closed-form derivatives (observed 4.1e-11)
+    hr = res["sweeps"]["houbolt_reed"].onset
+    speed, f_hz = houbolt_reed_onset_rigid()
+    assert hr.rotor_speed == pytest.approx(speed, rel=EXACT_ROOT_RTOL)
+    assert hr.frequency_hz == pytest.approx(f_hz, rel=EXACT_ROOT_RTOL)
 
 
 @pytest.mark.slow
@@ -50,13 +108,67 @@ def test_sweep_flap_script(tmp_path):
     res = _script("sweep_flap").main(["--out", str(tmp_path), "--n-speeds", "4", "--methods", "exact,cfrf"])
     assert res["figure"].exists() and not res["errors"]
     a, b = res["sweeps"]["exact"].onset, res["sweeps"]["cfrf"].onset
-    assert b.rotor_speed == pytest.approx(a.rotor_speed, rel=1e-3)
+    speed, f_hz = exact_onset("flap")
+    assert a.rotor_speed == pytest.approx(speed, rel=EXACT_ROOT_RTOL)
+    assert a.frequency_hz == pytest.approx(f_hz, rel=EXACT_ROOT_RTOL)
+    # cfrf on the identified spectra: observed 1.1e-5 (rotor speed); 5e-5 = 4.5x
+    assert b.rotor_speed == pytest.approx(speed, rel=5e-5)
+
+
+# Cross-method agreement of the quick demo's flutter points with its exact method (rotor speed,
+# frequency), a few times the observed differences. The acceptance limits (0.1 % rom and
+# floquet, 1 % pk and g) are the ceilings. floquet: both root-found to rtol 1e-8 (observed
+# 5.9e-14 and 1.8e-14, the same iterates); pk, g, cfrf: root-found to rtol 1e-6, which bounds
+# the rigid case (observed 8.9e-8); rom: the fit error (rigid 3.2e-5, flap 2.2e-4); flap pk,
+# g, cfrf: the identified flap spectra (observed 1.1e-5 and 2.8e-6).
+DEMO_AGREEMENT = {
+    "rigid": {"floquet": (2e-8, 2e-8), "rom": (1e-4, 3e-5), "pk": (2e-6, 5e-7), "g": (2e-6, 5e-7),
+              "cfrf": (2e-6, 5e-7)},
+    "flap": {"floquet": (2e-8, 2e-8), "rom": (1e-3, 3e-4), "pk": (5e-5, 1.5e-5), "g": (5e-5, 1.5e-5),
+             "cfrf": (5e-5, 1.5e-5)},
+}
+
+
+def _flatten(tree, prefix=()):
+    """{path tuple: leaf} of a summary, without timings and "_"-prefixed notes."""
+    out = {}
+    for key, val in tree.items():
+        if "timings" in key or key.startswith("_") or key == "case":
+            continue
+        if isinstance(val, dict) and val:
+            out.update(_flatten(val, (*prefix, key)))
+        else:
+            out[(*prefix, key)] = val
+    return out
+
+
+def _stored_copy_tolerance(path):
+    """Relative tolerance of one number of summary.json against the stored copy.
+
+    Measured spread of the quick demo: two runs are bit-identical; running the methods in the
+    reverse order moves the flutter points of the methods on identified spectra by up to 1.8e-6
+    (flap rom; their root finds use the speeds other methods identified, rtol 1e-6, which also
+    bounds independent root finds) and their frequencies by 4.8e-7; reversing the order of the
+    strip sums in the propeller equations (a round-off change) moves the exact and Floquet
+    flutter points by 1.1e-13 and the identification errors by 1.6e-4 (pulse) and 6.1e-4 (ROM)
+    of their values (they are small differences of spectra, so round-off shows in them).
+    """
+    if path[0] == "spectra":
+        return {"pulse": 2e-3, "rom": 5e-3}[path[-1]]
+    method, quantity = path[2], path[3]
+    if method in ("exact", "floquet", "houbolt_reed"):
+        return 1e-12
+    return 3e-6 if quantity == "frequency_hz" else 1e-5
 
 
 @pytest.mark.slow
 def test_demo_quick(tmp_path):
     """The demo end to end (coarse sweeps): every stage runs, summary.json holds every method
-    for both blade models, and the methods agree on the flutter point."""
+    for both blade models, the methods agree on the flutter point, the exact onset is the root
+    of the exact damping, and every number equals the stored copy of whirlrom 0.1's quick demo
+    (tests/data/demo_quick_summary.json) to what round-off and the root finders' tolerances can
+    move. That stored copy is a regression guard for refactoring, NOT a truth: the checks
+    against the exact linearisation come first."""
     rc = cli.main(["demo", "--out", str(tmp_path), "--quick", "--no-progress"])
     assert rc == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -65,15 +177,33 @@ def test_demo_quick(tmp_path):
         methods = summary["flutter"][blade]
         assert set(methods) == {"rom", "pk", "g", "cfrf", "exact", "floquet", "houbolt_reed"}
         exact = methods["exact"]
-        for m in ("rom", "pk", "g", "cfrf", "floquet"):
-            assert methods[m]["rotor_speed_rad_s"] == pytest.approx(exact["rotor_speed_rad_s"], rel=1e-2), (
-                blade,
-                m,
-            )
+        speed, f_hz = exact_onset(blade)
+        assert exact["rotor_speed_rad_s"] == pytest.approx(speed, rel=EXACT_ROOT_RTOL), blade
+        assert exact["frequency_hz"] == pytest.approx(f_hz, rel=EXACT_ROOT_RTOL), blade
+        for m, (tol_speed, tol_freq) in DEMO_AGREEMENT[blade].items():
+            assert methods[m]["rotor_speed_rad_s"] == pytest.approx(speed, rel=tol_speed), (blade, m)
+            assert methods[m]["frequency_hz"] == pytest.approx(f_hz, rel=tol_freq), (blade, m)
             assert methods[m]["mode"] == "backward whirl"
         for key in ("rotor_speed_rad_s", "airspeed_m_s", "frequency_hz", "mode"):
             assert key in exact
-    assert summary["spectra"]["flap"]["errors_vs_exact"]["pulse"] < 1e-3
+    # identification and ROM against the exact spectra: observed pulse 9.6e-7 (rigid) and
+    # 3.0e-6 (flap), ROM 1.8e-5 and 3.4e-5 (acceptance 1e-3)
+    errors = {b: summary["spectra"][b]["errors_vs_exact"] for b in ("rigid", "flap")}
+    assert errors["rigid"]["pulse"] < 5e-6 and errors["flap"]["pulse"] < 1e-5
+    assert errors["rigid"]["rom"] < 1e-4 and errors["flap"]["rom"] < 1e-4
+    houbolt = houbolt_reed_onset_rigid()[0]
+    assert summary["flutter"]["rigid"]["houbolt_reed"]["rotor_speed_rad_s"] == pytest.approx(
+        houbolt, rel=EXACT_ROOT_RTOL
+    )
+    # every number, ROM state count and mode name against the stored copy
+    new = _flatten(summary)
+    stored = _flatten(json.loads((DATA / "demo_quick_summary.json").read_text()))
+    assert new.keys() == stored.keys(), set(new) ^ set(stored)
+    for path, value in stored.items():
+        if isinstance(value, float):
+            assert new[path] == pytest.approx(value, rel=_stored_copy_tolerance(path)), path
+        else:  # ROM state counts, mode names
+            assert new[path] == value, path
     for name in ("spectra_rigid.png", "spectra_flap.png", "sweep_rigid.png", "sweep_flap.png", "summary.txt"):
         assert (tmp_path / name).exists()
     # the saved sweep is the same result
@@ -97,7 +227,9 @@ def test_cli_identify_fit_plot(tmp_path, capsys):
     w = np.array([1.0, 100.0, 500.0])
     exact = whirlrom.PropellerModel(ref.propeller("rigid")).linearize(ref.operating_point()).transfer(w)
     got = r.transfer(w)
-    assert np.max(np.abs(got - exact[:, :, [1, 2, 4, 5]])) < 1e-3 * np.max(np.abs(exact))
+    # the ROM of 201 pulse-identified samples against the exact spectra: observed 6.1e-6 of
+    # the largest entry; 3e-5 = 5x (acceptance 1e-3)
+    assert np.max(np.abs(got - exact[:, :, [1, 2, 4, 5]])) < 3e-5 * np.max(np.abs(exact))
     fig = tmp_path / "p.png"
     assert cli.main(["plot-spectra", str(spectra), "-o", str(fig), "--entries", "My/theta"]) == 0
     assert fig.exists()
