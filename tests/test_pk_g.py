@@ -12,6 +12,7 @@ from whirlrom import reference
 from whirlrom.coupling import CoupledSystem
 from whirlrom.hub_model import HubStateSpace
 from whirlrom.labels import HUB_DOFS, HUB_LOADS
+from whirlrom.model import PropellerModel
 from whirlrom.propeller import OperatingPoint
 from whirlrom.solvers import (
     TabulatedSpectra,
@@ -21,6 +22,7 @@ from whirlrom.solvers import (
     pk_sweep,
 )
 from whirlrom.structure import ModalStructure, Pylon2DOF
+from whirlrom.transfer_matrix import TransferMatrix
 
 INS = ("y", "z", "theta", "psi")
 OUTS = ("Fy", "Fz", "My", "Mz")
@@ -28,8 +30,9 @@ OMEGA = np.linspace(0.0, 2 * math.pi * 90.0, 1101)  # the identification band of
 
 
 class Spectra:
-    """Stand-in for whirlrom.transfer_matrix.TransferMatrix: tabulated H with piecewise-linear
-    interpolation of the real and imaginary parts (exact for spectra linear in w)."""
+    """A second implementation of the tabulated-spectra protocol (beside TransferMatrix):
+    tabulated H with piecewise-linear interpolation of the real and imaginary parts (exact for
+    spectra linear in w)."""
 
     def __init__(self, omega, H, inputs, outputs):
         self.omega = np.asarray(omega, float)
@@ -115,12 +118,13 @@ def test_pk_and_g_exact_for_aerodynamics_linear_in_s(seed, scale):
     tm = Spectra.of(hub)
     pk = pk_solve(p, tm, op)
     assert pk.converged.all()
-    # tolerance: eigen-solver round-off on a 4x4 matrix plus convergence tol 1e-10
-    assert nearest_error(pk.eigenvalues, exact) < 1e-8
+    # Q_I / w = D_a at every w, so the converged frequency does not enter: eigen-solver
+    # round-off only, observed 6.6e-16 (pk) and 9.7e-16 (g); 1e-14 = 10x
+    assert nearest_error(pk.eigenvalues, exact) < 1e-14
     g = g_method(p, tm, op)
     upper = exact[exact.imag > 0]
     assert g.eigenvalues.size == upper.size
-    assert nearest_error(g.eigenvalues, upper) < 1e-8
+    assert nearest_error(g.eigenvalues, upper) < 1e-14
     assert g.damping_ratio == pytest.approx(-g.eigenvalues.real / np.abs(g.eigenvalues))
 
 
@@ -144,35 +148,30 @@ def test_pk_and_g_aperiodic_roots_use_the_zero_frequency_limit():
     assert pk.converged.all()
     i = int(np.argmin(np.abs(pk.eigenvalues.imag)))
     assert pk.eigenvalues[i].imag == 0.0
-    assert nearest_error(pk.eigenvalues, exact) < 1e-8
+    # round-off (observed 0, 3.7e-16 and 2.4e-17 below); 1e-14
+    assert nearest_error(pk.eigenvalues, exact) < 1e-14
     assert pk.labels[i] == "theta (aperiodic)"
     assert np.isinf(pk.g[i])
     g = g_method(p, tm, op)
     ap = g.eigenvalues[g.crossing == 0]
-    assert ap.size == 2 and nearest_error(ap, real_roots) < 1e-8
+    assert ap.size == 2 and nearest_error(ap, real_roots) < 1e-14
     osc = g.eigenvalues[g.crossing != 0]
-    assert nearest_error(osc, exact[exact.imag > 1e-9]) < 1e-8
+    assert nearest_error(osc, exact[exact.imag > 1e-9]) < 1e-14
 
 
 def _flutter_speed(zeta_of, lo=30.0, hi=70.0):
     return brentq(zeta_of, lo, hi, xtol=1e-11, rtol=1e-14)
 
 
-def _transfer_matrix_class():
-    try:
-        from whirlrom.transfer_matrix import TransferMatrix
-    except ImportError:  # written in parallel; the stand-in covers the protocol meanwhile
-        return None
-    return TransferMatrix
-
-
-@pytest.mark.parametrize("table, tol", [
-    # linear interpolation of the 0.51 rad/s table: error h^2 |H''| / 8; observed 9e-6
-    ("linear", 1e-4),
-    # whirlrom TransferMatrix, cubic spline: error ~ h^4 |H''''| / 384 ~ 1e-9; observed 1.4e-10
-    ("TransferMatrix", 1e-7),
+@pytest.mark.parametrize("table, tol, tol_freq", [
+    # linear interpolation of the 0.51 rad/s table: error h^2 |H''| / 8; observed 9.1e-6 on the
+    # rotor speed and 1.0e-6 on the frequency
+    ("linear", 3e-5, 5e-6),
+    # whirlrom TransferMatrix, cubic spline: error ~ h^4 |H''''| / 384; observed 1.4e-10 and
+    # 9.8e-12
+    ("TransferMatrix", 1e-9, 5e-11),
 ])
-def test_flutter_point_of_lag_model_agrees_with_state_space(table, tol):
+def test_flutter_point_of_lag_model_agrees_with_state_space(table, tol, tol_freq):
     """(ii) One aerodynamic lag state: pk and g are exact at zero damping, so the backward-whirl
     flutter rotor speed and frequency agree with the coupled state-space eigenproblem up to
     the interpolation error of the table."""
@@ -180,12 +179,9 @@ def test_flutter_point_of_lag_model_agrees_with_state_space(table, tol):
     if table == "linear":
         make = Spectra.of
     else:
-        TM = _transfer_matrix_class()
-        if TM is None:
-            pytest.skip("whirlrom.transfer_matrix not available")
 
         def make(hub):
-            return TM.from_model(hub, OMEGA)
+            return TransferMatrix.from_model(hub, OMEGA)
 
     def zeta_exact(om):
         cs = CoupledSystem(p, lag_model(om), reference.operating_point(om))
@@ -205,16 +201,16 @@ def test_flutter_point_of_lag_model_agrees_with_state_space(table, tol):
     w_ss = zeta_exact(om_ss).omega[0]
     assert om_pk == pytest.approx(om_ss, rel=tol)
     assert om_g == pytest.approx(om_ss, rel=tol)
-    assert pk_root(om_pk).imag == pytest.approx(w_ss, rel=tol)
-    assert g_root(om_g).imag == pytest.approx(w_ss, rel=tol)
+    assert pk_root(om_pk).imag == pytest.approx(w_ss, rel=tol_freq)
+    assert g_root(om_g).imag == pytest.approx(w_ss, rel=tol_freq)
     # away from flutter both are approximations; the g-method's first-order expansion is
-    # closer than pk's. Observed at om = 120 rad/s (zeta ~ -0.2): pk |dp|/|p| ~ 1e-2,
-    # g ~ 1e-3. Asserted only loosely (these are properties of the methods, not tolerances).
+    # closer than pk's. Observed at om = 120 rad/s (zeta ~ -0.2): pk |dp|/|p| = 1.02e-2,
+    # g 1.04e-3 (properties of the methods, not tolerances: bounds at 2x and 1/5 of pk's)
     om = 120.0
     ex = zeta_exact(om).eigenvalues[0]
     dpk = abs(pk_root(om) - ex) / abs(ex)
     dg = abs(g_root(om) - ex) / abs(ex)
-    assert dg < dpk < 0.05
+    assert dg < dpk / 5 and dpk < 0.02, (dg, dpk)
 
 
 @pytest.mark.parametrize("om", [0.0, 50.0, reference.ROTOR_SPEED, 170.0])
@@ -228,13 +224,14 @@ def test_zero_aerodynamics_whirl_closed_form(om):
     r = math.sqrt(a * a + p.stiffness_pitch / p.inertia_pitch)
     closed = np.array([r - a, r + a])
     pk = pk_solve(p, zero, op)
-    # tolerance: round-off of a 4x4 eigenproblem (pk is exact without aerodynamics)
-    assert np.sort(pk.omega) == pytest.approx(closed, rel=1e-9)
-    assert pk.damping_ratio == pytest.approx([0, 0], abs=1e-12)
+    # round-off of a 4x4 eigenproblem (pk is exact without aerodynamics): observed 4.0e-16;
+    # 5e-15 = 12x
+    assert np.sort(pk.omega) == pytest.approx(closed, rel=5e-15)
+    assert pk.damping_ratio == pytest.approx([0, 0], abs=1e-15)  # observed 3e-48
     cs = CoupledSystem(p, None, op)
-    assert np.sort(cs.structural_modes().omega) == pytest.approx(closed, rel=1e-9)
+    assert np.sort(cs.structural_modes().omega) == pytest.approx(closed, rel=5e-15)
     g = g_method(p, zero, op)
-    assert np.sort(g.eigenvalues.imag) == pytest.approx(closed, rel=1e-9)
+    assert np.sort(g.eigenvalues.imag) == pytest.approx(closed, rel=5e-15)
     if om > 0:
         assert pk.labels[int(np.argmin(pk.omega))] == "backward whirl"
     else:  # isotropic pylon at rest: a repeated root, one mode per DOF
@@ -256,11 +253,12 @@ def test_hysteretic_damping_in_pk_and_g_closed_forms():
         b = kk / 40.0
         w = math.sqrt(b * (1 + math.sqrt(1 - gs**2)) / 2)
         j = int(np.argmin(np.abs(pk.omega - w)))
-        assert pk.omega[j] == pytest.approx(w, rel=1e-9)
-        assert pk.g[j] == pytest.approx(-2 * gs / (1 + math.sqrt(1 - gs**2)), rel=1e-8)
+        # observed 2.5e-15 (omega), 1.5e-12 (g: the pk fixed point's convergence), 2.9e-17
+        assert pk.omega[j] == pytest.approx(w, rel=3e-14)
+        assert pk.g[j] == pytest.approx(-2 * gs / (1 + math.sqrt(1 - gs**2)), rel=1e-11)
         s = 1j * np.sqrt(b) * np.sqrt(1 + 1j * gs)
         i = g.nearest(s)
-        assert g.eigenvalues[i] == pytest.approx(s, rel=1e-9)
+        assert g.eigenvalues[i] == pytest.approx(s, rel=1e-14)
 
 
 def test_pk_sweep_follows_modes_through_flutter():
@@ -275,8 +273,9 @@ def test_pk_sweep_follows_modes_through_flutter():
         assert sw.labels[k] == sw.labels[0]
         bw = sw.labels[k].index("backward whirl")
         ex = cs.structural_modes().by_label("backward whirl").eigenvalues[0]
-        # pk approximation away from zero damping (see the flutter test): 5 % at most here
-        assert abs(sw.eigenvalues[k, bw] - ex) < 0.05 * abs(ex)
+        # pk approximation away from zero damping (see the flutter test): observed 1.02e-2 at
+        # the far end (a property of the method; bound at 2x)
+        assert abs(sw.eigenvalues[k, bw] - ex) < 0.02 * abs(ex)
     bw = sw.labels[0].index("backward whirl")
     assert sw.damping_ratio[0, bw] > 0 > sw.damping_ratio[-1, bw]
 
@@ -320,17 +319,15 @@ def test_modal_structure_in_pk():
     P = s.Phi[rows]
     exact = companion_eigs(s.M, s.D(90.0) - P.T @ Da @ P, s.K - P.T @ Ka @ P)
     pk = pk_solve(s, Spectra.of(static_model(Ka, Da)), op)
-    assert nearest_error(pk.eigenvalues, exact) < 1e-8
+    # exact for aerodynamics linear in s: round-off, observed 1.7e-16; 1e-14
+    assert nearest_error(pk.eigenvalues, exact) < 1e-14
     assert "local" in pk.labels
 
 
 def test_operating_point_taken_from_the_spectra():
-    TM = _transfer_matrix_class()
-    if TM is None:
-        pytest.skip("whirlrom.transfer_matrix not available")
     p = reference.pylon()
     op = reference.operating_point(60.0)
-    tm = TM.from_model(lag_model(60.0), OMEGA, operating_point=op)
+    tm = TransferMatrix.from_model(lag_model(60.0), OMEGA, operating_point=op)
     a = pk_solve(p, tm)
     b = pk_solve(p, tm, op)
     assert np.array_equal(a.eigenvalues, b.eigenvalues)
@@ -346,12 +343,9 @@ def test_reference_case_flutter_point_pk_g_vs_state_space():
     constant-advance-ratio line: pk and g on the exact spectra tabulated over the design band
     (1101 samples, cubic-spline TransferMatrix) against the eigenproblem of the coupled exact
     linearisation (52 states). Tolerance: spline error ~ (h / |lag pole|)^4 / 384 ~ 1e-10 with
-    h = 0.51 rad/s and the slowest Wagner poles near 30 rad/s; observed ~3e-12."""
-    pm = pytest.importorskip("whirlrom.model.propeller_model")
-    TM = _transfer_matrix_class()
-    if TM is None:
-        pytest.skip("whirlrom.transfer_matrix not available")
-    model = pm.PropellerModel(reference.propeller("rigid"), aero="wagner")
+    h = 0.51 rad/s and the slowest Wagner poles near 30 rad/s; observed 2.9e-12 (pk) and
+    3.3e-12 (g), asserted at 2e-11."""
+    model = PropellerModel(reference.propeller("rigid"), aero="wagner")
     p = reference.pylon()
 
     def lin(om):
@@ -361,10 +355,10 @@ def test_reference_case_flutter_point_pk_g_vs_state_space():
         return result.damping_ratio[result.labels.index("backward whirl")]
 
     def tm(om):
-        return TM.from_model(lin(om).hub, OMEGA, operating_point=reference.operating_point(om))
+        return TransferMatrix.from_model(lin(om).hub, OMEGA, operating_point=reference.operating_point(om))
 
     om_ss = _flutter_speed(lambda om: bw(CoupledSystem(p, lin(om)).structural_modes()), 40, 110)
     om_pk = _flutter_speed(lambda om: bw(pk_solve(p, tm(om))), 40, 110)
     om_g = _flutter_speed(lambda om: bw(g_method(p, tm(om))), 40, 110)
-    assert om_pk == pytest.approx(om_ss, rel=1e-8)
-    assert om_g == pytest.approx(om_ss, rel=1e-8)
+    assert om_pk == pytest.approx(om_ss, rel=2e-11)
+    assert om_g == pytest.approx(om_ss, rel=2e-11)
