@@ -12,6 +12,7 @@ from whirlrom import reference
 from whirlrom.coupling import CoupledSystem, connect_hub
 from whirlrom.hub_model import HubStateSpace
 from whirlrom.labels import HUB_DOFS, HUB_LOADS
+from whirlrom.model import PropellerModel
 from whirlrom.propeller import OperatingPoint
 from whirlrom.structure import ModalStructure, Pylon2DOF
 from whirlrom.warnings import AssumptionWarning
@@ -71,9 +72,10 @@ def test_no_aero_whirl_frequencies_closed_form(om, zero_model):
     wb, wf = whirl_closed_form(p.polar_inertia, om, p.inertia_pitch, p.stiffness_pitch)
     ms = cs.structural_modes()
     assert len(ms) == 2
-    # tolerance: eigenvalues of a 4x4 real matrix, round-off ~1e-15 relative
-    assert np.sort(ms.omega) == pytest.approx([wb, wf], rel=1e-9)
-    assert ms.damping_ratio == pytest.approx([0.0, 0.0], abs=1e-12)
+    # eigenvalues of a 4x4 real matrix: round-off, observed 1.1e-15 relative (omega) and
+    # 1.6e-16 (damping ratio); 1e-14 and 2e-15
+    assert np.sort(ms.omega) == pytest.approx([wb, wf], rel=1e-14)
+    assert ms.damping_ratio == pytest.approx([0.0, 0.0], abs=2e-15)
     if om > 0:
         assert ms.labels[int(np.argmin(ms.omega))] == "backward whirl"
         assert ms.labels[int(np.argmax(ms.omega))] == "forward whirl"
@@ -129,8 +131,8 @@ def test_quasi_steady_with_mass_feedthrough_equals_quadratic_problem():
     P = p.Phi[rows]
     ref = _quadratic_eigs(p.M - P.T @ Ma @ P, p.D(om) - P.T @ Da @ P, p.K - P.T @ Ka @ P)
     assert cs.n_states == 4
-    # tolerance: two eigen-solvers on a well-conditioned 4x4 problem
-    assert _match(cs.eigenvalues, ref) < 1e-10
+    # two eigen-solvers on a well-conditioned 4x4 problem: observed 3.6e-13; 3e-12 = 8x
+    assert _match(cs.eigenvalues, ref) < 3e-12
 
 
 def test_hub_point_mass_equals_structural_added_mass():
@@ -143,7 +145,8 @@ def test_hub_point_mass_equals_structural_added_mass():
     om = reference.ROTOR_SPEED
     cs = CoupledSystem(p, static_model(np.zeros((4, 4)), D2=D2), reference.operating_point(om))
     wb, wf = whirl_closed_form(p.polar_inertia, om, p.inertia_pitch + m * 0.8**2, p.stiffness_pitch)
-    assert np.sort(cs.structural_modes().omega) == pytest.approx([wb, wf], rel=1e-9)
+    # round-off: observed 3.8e-16; 5e-15
+    assert np.sort(cs.structural_modes().omega) == pytest.approx([wb, wf], rel=5e-15)
 
 
 @pytest.mark.parametrize("om", [20.0, 60.0, 140.0])
@@ -160,13 +163,14 @@ def test_lag_model_eigenvalues_are_roots_of_the_dynamic_stiffness(om):
     for li, Qi in zip(lam, Q, strict=True):
         Z = p.M * li**2 + p.D(om) * li + p.K - Qi
         s = np.linalg.svd(Z, compute_uv=False)
-        # tolerance: smallest singular value relative to the matrix scale, round-off level
-        assert s[-1] / s[0] < 1e-10
+        # smallest singular value relative to the matrix scale, round-off: observed 1.7e-14;
+        # 2e-13 = 12x
+        assert s[-1] / s[0] < 2e-13
     labels = cs.mode_labels
     assert labels.count("propeller") == 1
-    # the propeller mode is the real root near the lag pole -beta
+    # the propeller mode is the real root near the lag pole -beta (observed exactly real)
     i = labels.index("propeller")
-    assert abs(lam[i].imag) < 1e-9 * abs(lam[i])
+    assert abs(lam[i].imag) < 1e-14 * abs(lam[i])
     assert len(cs.structural_modes()) == 2
 
 
@@ -234,7 +238,8 @@ def test_to_control_matches_direct_frequency_response():
     assert isinstance(sys, control.StateSpace)
     assert sys.input_labels == ["Q_theta", "Q_psi", *HUB_LOADS]
     assert sys.output_labels == ["theta", "psi"] + [f"hub_{d}" for d in HUB_DOFS]
-    assert _match(np.asarray(sys.poles()), cs.eigenvalues) < 1e-10
+    # observed 0 (the same state matrix); 1e-14 leaves room for another eigen-solver path
+    assert _match(np.asarray(sys.poles()), cs.eigenvalues) < 1e-14
     conn = connect_hub(p.Phi, hub.inputs, hub.outputs)
     w = np.array([5.0, 23.0, 41.0])
     Q = conn.generalised(hub.transfer(w))
@@ -242,11 +247,12 @@ def test_to_control_matches_direct_frequency_response():
     for k, wk in enumerate(w):
         Z = -wk**2 * p.M + 1j * wk * p.D(om) + p.K - Q[k]
         Hq = np.linalg.inv(Z)  # q per unit generalised force
-        # tolerance: inversion of a well-conditioned 2x2 vs the state-space resolvent
-        assert G[:2, :2, k] == pytest.approx(Hq, rel=1e-9)
-        assert G[2:, :2, k] == pytest.approx(p.Phi @ Hq, rel=1e-9, abs=1e-15)
+        # inversion of a well-conditioned 2x2 vs the state-space resolvent: observed 4.1e-15
+        # relative; 5e-14 = 12x (the entries of the unmoved hub DOFs are exactly zero)
+        assert G[:2, :2, k] == pytest.approx(Hq, rel=5e-14, abs=0)
+        assert G[2:, :2, k] == pytest.approx(p.Phi @ Hq, rel=5e-14, abs=0)
         # hub loads enter as Phi^T F
-        assert G[:2, 2:, k] == pytest.approx(Hq @ p.Phi.T, rel=1e-9, abs=1e-15)
+        assert G[:2, 2:, k] == pytest.approx(Hq @ p.Phi.T, rel=5e-14, abs=0)
 
 
 def test_hysteretic_damping_treatment():
@@ -258,11 +264,12 @@ def test_hysteretic_damping_treatment():
     # equivalent viscous: zeta = g / 2 in each in-vacuo mode; frequency sqrt(1 - zeta^2) w_r
     wr = np.sqrt(scipy.linalg.eigh(K, M, eigvals_only=True))
     ms = cs.structural_modes()
-    assert ms.damping_ratio == pytest.approx([0.03, 0.03], abs=1e-12)
-    assert np.sort(np.abs(ms.eigenvalues)) == pytest.approx(wr, rel=1e-12)
+    # round-off: observed 8.3e-17, 1.4e-15 and 6.0e-17
+    assert ms.damping_ratio == pytest.approx([0.03, 0.03], abs=1e-15)
+    assert np.sort(np.abs(ms.eigenvalues)) == pytest.approx(wr, rel=2e-14)
     with pytest.warns(AssumptionWarning, match="ignored"):
         cs2 = CoupledSystem(s, None, op, hysteretic="ignore")
-    assert cs2.structural_modes().damping_ratio == pytest.approx([0, 0], abs=1e-12)
+    assert cs2.structural_modes().damping_ratio == pytest.approx([0, 0], abs=1e-15)
 
 
 def test_singular_coupled_mass_is_reported():
@@ -276,9 +283,8 @@ def test_singular_coupled_mass_is_reported():
 
 @pytest.fixture(scope="module")
 def propeller_models():
-    pm = pytest.importorskip("whirlrom.model.propeller_model")
-    return (pm.PropellerModel(reference.propeller("rigid"), aero="wagner"),
-            pm.PropellerModel(reference.propeller("rigid-mass"), aero="wagner"))
+    return (PropellerModel(reference.propeller("rigid"), aero="wagner"),
+            PropellerModel(reference.propeller("rigid-mass"), aero="wagner"))
 
 
 @pytest.mark.parametrize("om, rho", [(70.0, 0.0), (70.0, 1.225), (reference.ROTOR_SPEED, 1.225)])
@@ -295,11 +301,12 @@ def test_blade_inertia_in_propeller_equals_inertia_in_structure(propeller_models
     b = CoupledSystem(reference.pylon("rigid").replace(polar_inertia=jb), massless.linearize(op))
     ma, mb = a.structural_modes(), b.structural_modes()
     assert ma.labels == mb.labels == ("backward whirl", "forward whirl")
-    # tolerance: two eigenproblems of 52 states, round-off observed ~1e-14
-    assert ma.eigenvalues == pytest.approx(mb.eigenvalues, rel=1e-10)
+    # two eigenproblems of 52 states, round-off: observed 5.0e-15; 5e-14 = 10x
+    assert ma.eigenvalues == pytest.approx(mb.eigenvalues, rel=5e-14)
     if rho == 0.0:
         wb, wf = whirl_closed_form(jb, om, 40.0, reference.PYLON_STIFFNESS)
-        assert ma.omega == pytest.approx([wb, wf], rel=1e-9)
+        # observed 3.0e-15; 3e-14
+        assert ma.omega == pytest.approx([wb, wf], rel=3e-14)
 
 
 def test_operating_point_mismatch_warns(propeller_models):
