@@ -4,7 +4,7 @@
   lift, sums over blades and strips), differentiated by complex step and by central
   differences, at several azimuth origins;
 - the CasADi propeller model's exact linearisation (quasi-steady; and the Wagner model at zero
-  frequency for the Jones lift deficiency) once ``whirlrom.PropellerModel`` exists;
+  frequency for the Jones lift deficiency);
 - time-domain single-blade computations of the lagged lift (exact Theodorsen response of the
   1/rev angle of attack; integrated R. T. Jones Wagner states) for the sign of the lag mixing;
 - closed-form strip integrals (constant chord) for the Rodden-Rose coefficients;
@@ -21,7 +21,6 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import whirlrom
 from whirlrom import reference
 from whirlrom.aero.theodorsen import (
     JONES_A1,
@@ -39,7 +38,9 @@ from whirlrom.identification.houbolt_reed import (
     rodden_rose_coefficients,
 )
 from whirlrom.labels import HUB_DOFS, HUB_LOADS, ROTATION_90
+from whirlrom.model import PropellerModel
 from whirlrom.propeller import OperatingPoint, Propeller
+from whirlrom.transfer_matrix import TransferMatrix
 from whirlrom.warnings import AssumptionWarning
 
 EX = np.array([1.0, 0.0, 0.0])
@@ -150,10 +151,9 @@ def test_closed_form_matches_complex_step_of_nonlinear_strip_model(ref):
     for t0 in (0.0, 0.37 / op.rotor_speed, 2.1 / op.rotor_speed):
         K, D = jacobians_complex_step(prop, op, t0)
         # complex step has no subtractive cancellation: the derivative is exact to round-off
-        # of the load sums (~1e-15 of the largest entry); 1e-12 leaves margin for the
-        # 24-term sums and the trigonometric evaluations.
-        np.testing.assert_allclose(K, hr.K, rtol=0, atol=1e-12 * _scale(hr.K))
-        np.testing.assert_allclose(D, hr.D, rtol=0, atol=1e-12 * _scale(hr.D))
+        # of the load sums, observed 3.9e-16 (K) and 2.6e-16 (D) of the largest entry; 5e-15
+        np.testing.assert_allclose(K, hr.K, rtol=0, atol=5e-15 * _scale(hr.K))
+        np.testing.assert_allclose(D, hr.D, rtol=0, atol=5e-15 * _scale(hr.D))
 
 
 def test_closed_form_matches_central_differences(ref):
@@ -162,9 +162,10 @@ def test_closed_form_matches_central_differences(ref):
     K, D = jacobians_central(prop, op, t0=0.5 / op.rotor_speed, h=1e-6)
     # central differences, step 1e-6 (rad, m/s, rad/s): truncation h^2 |F'''| / 6 ~ 1e-12
     # relative (the loads vary on scales of 1 rad and V ~ 100 m/s), round-off
-    # eps |alpha terms| L / h ~ 1e-10 relative; 1e-7 as the bound.
-    np.testing.assert_allclose(K, hr.K, rtol=0, atol=1e-7 * _scale(hr.K))
-    np.testing.assert_allclose(D, hr.D, rtol=0, atol=1e-7 * _scale(hr.D))
+    # eps |alpha terms| L / h ~ 1e-10 relative; observed 4.5e-11 (K) and 2.7e-9 (D, rates
+    # per m/s: a smaller derivative of the same loads); 3e-10 and 2e-8 (7x)
+    np.testing.assert_allclose(K, hr.K, rtol=0, atol=3e-10 * _scale(hr.K))
+    np.testing.assert_allclose(D, hr.D, rtol=0, atol=2e-8 * _scale(hr.D))
 
 
 def test_closed_form_general_propeller_nonuniform_chord_four_blades():
@@ -175,8 +176,9 @@ def test_closed_form_general_propeller_nonuniform_chord_four_blades():
     op = OperatingPoint(airspeed=V, rotor_speed=Om, density=0.9)
     hr = houbolt_reed(prop0, op, theodorsen=False)
     K, D = jacobians_complex_step(prop0, op, t0=0.2)
-    np.testing.assert_allclose(K, hr.K, rtol=0, atol=1e-12 * _scale(hr.K))
-    np.testing.assert_allclose(D, hr.D, rtol=0, atol=1e-12 * _scale(hr.D))
+    # round-off: observed 1.6e-15 (K) and 7.9e-16 (D) of the largest entry; 1e-14
+    np.testing.assert_allclose(K, hr.K, rtol=0, atol=1e-14 * _scale(hr.K))
+    np.testing.assert_allclose(D, hr.D, rtol=0, atol=1e-14 * _scale(hr.D))
 
 
 def test_structure_of_filled_entries(ref):
@@ -200,15 +202,7 @@ def test_structure_of_filled_entries(ref):
 # ----------------------------------------------------------------------------------------
 # acceptance: the CasADi propeller model's exact linearisation
 # ----------------------------------------------------------------------------------------
-def _propeller_model_class():
-    cls = getattr(whirlrom, "PropellerModel", None)
-    if cls is None:
-        pytest.skip("whirlrom.PropellerModel does not exist yet")
-    return cls
-
-
 def test_equals_quasi_steady_casadi_linearisation():
-    PropellerModel = _propeller_model_class()
     prop, op = reference.propeller("rigid"), reference.operating_point()
     lin = PropellerModel(prop, aero="quasi-steady").linearize(op)
     omega = np.array([0.0, 3.0, 40.0, 2 * np.pi * 90.0])
@@ -216,25 +210,22 @@ def test_equals_quasi_steady_casadi_linearisation():
     hr = houbolt_reed(prop, op, theodorsen=False)
     Hh = hr.transfer(omega)
     # both exact (symbolic Jacobians vs hand-derived closed form): round-off of the 24-term
-    # strip sums, ~1e-15 of the largest entry; 1e-9 as the acceptance bound
+    # strip sums, observed 2.7e-16 of the largest entry; 3e-15 = 11x
     for k in range(omega.size):
-        np.testing.assert_allclose(H[k], Hh[k], rtol=0, atol=1e-9 * np.abs(Hh[k]).max())
+        np.testing.assert_allclose(H[k], Hh[k], rtol=0, atol=3e-15 * np.abs(Hh[k]).max())
 
 
 def test_jones_stiffness_equals_wagner_linearisation_at_zero_frequency():
-    PropellerModel = _propeller_model_class()
     prop, op = reference.propeller("rigid"), reference.operating_point()
-    try:
-        model = PropellerModel(prop, aero="wagner")
-    except (TypeError, ValueError) as exc:  # the option name is the model's to choose
-        pytest.skip(f"PropellerModel has no Wagner aerodynamics option 'wagner': {exc}")
+    model = PropellerModel(prop, aero="wagner")
     H0 = model.linearize(op).transfer([0.0])[0]
     hr = houbolt_reed(prop, op, theodorsen="jones")
     # a static hub tilt is a 1/rev signal for the blades: the Wagner states respond with
     # jones_lift_deficiency(Omega b / W) exactly, and perturbations of W multiply the zero
-    # steady lift -- so H(0) = K_HR(jones) to round-off
-    np.testing.assert_allclose(H0.real, hr.K, rtol=0, atol=1e-9 * _scale(hr.K))
-    assert np.max(np.abs(H0.imag)) <= 1e-9 * _scale(hr.K)
+    # steady lift -- so H(0) = K_HR(jones) to round-off: observed 3.2e-16 of the largest
+    # entry (real part) and 1.3e-17 (imaginary part); 3e-15 and 1e-15
+    np.testing.assert_allclose(H0.real, hr.K, rtol=0, atol=3e-15 * _scale(hr.K))
+    assert np.max(np.abs(H0.imag)) <= 1e-15 * _scale(hr.K)
 
 
 # ----------------------------------------------------------------------------------------
@@ -273,13 +264,14 @@ def test_similarity_at_constant_advance_ratio(ref, option):
     a = houbolt_reed(prop, reference.operating_point(reference.ROTOR_SPEED), theodorsen=option)
     b = houbolt_reed(prop, reference.operating_point(s * reference.ROTOR_SPEED), theodorsen=option)
     # loads ~ rho V^2 R^2: stiffness per rad or per m scales with V^2, damping with V
-    # (reduced frequencies Omega b / W are unchanged, so is C(k))
-    np.testing.assert_allclose(b.K, s**2 * a.K, rtol=1e-13, atol=1e-13 * _scale(b.K))
-    np.testing.assert_allclose(b.D, s * a.D, rtol=1e-13, atol=1e-13 * _scale(b.D))
-    np.testing.assert_allclose(b.reduced_frequency, a.reduced_frequency, rtol=1e-14)
+    # (reduced frequencies Omega b / W are unchanged, so is C(k)); round-off: observed 4.4e-16
+    # and 1.5e-16 of the largest entry, 2.0e-16 (k), 5.6e-16 (coefficients)
+    np.testing.assert_allclose(b.K, s**2 * a.K, rtol=0, atol=3e-15 * _scale(b.K))
+    np.testing.assert_allclose(b.D, s * a.D, rtol=0, atol=3e-15 * _scale(b.D))
+    np.testing.assert_allclose(b.reduced_frequency, a.reduced_frequency, rtol=2e-15)
     ca, cb = a.coefficients.as_dict(), b.coefficients.as_dict()
     for name in ca:
-        assert cb[name] == pytest.approx(ca[name], rel=1e-12, abs=1e-15)
+        assert cb[name] == pytest.approx(ca[name], rel=5e-15, abs=1e-16)
 
 
 # ----------------------------------------------------------------------------------------
@@ -294,29 +286,31 @@ def test_coefficients_reproduce_matrices(ref):
     S, Dia, V = math.pi * R**2, 2 * R, op.airspeed
     rate = Dia / (2 * V)
     iy, iz, ith, ips = (HUB_DOFS.index(d) for d in ("y", "z", "theta", "psi"))
-    # F = q S (C_theta theta + C_psi psi + C_q theta' D/2V + C_r psi' D/2V + C_v y'/V + C_w z'/V)
+    # F = q S (C_theta theta + C_psi psi + C_q theta' D/2V + C_r psi' D/2V + C_v y'/V + C_w z'/V);
+    # round-off: observed 1.8e-16 relative, asserted at 2e-15 (the identities below: 1.9e-16
+    # and exactly 0, asserted at 2e-15 and 1e-15)
     for name, row, ref_force in (("Cy", "Fy", q * S), ("Cz", "Fz", q * S),
                                  ("Cm", "My", q * S * Dia), ("Cn", "Mz", q * S * Dia)):
         i = HUB_LOADS.index(row)
-        assert hr.K[i, ith] == pytest.approx(ref_force * getattr(c, f"{name}_theta"), rel=1e-14)
-        assert hr.K[i, ips] == pytest.approx(ref_force * getattr(c, f"{name}_psi"), rel=1e-14)
-        assert hr.D[i, ith] == pytest.approx(ref_force * rate * getattr(c, f"{name}_q"), rel=1e-14)
-        assert hr.D[i, ips] == pytest.approx(ref_force * rate * getattr(c, f"{name}_r"), rel=1e-14)
-        assert hr.D[i, iy] == pytest.approx(ref_force / V * getattr(c, f"{name}_v"), rel=1e-14)
-        assert hr.D[i, iz] == pytest.approx(ref_force / V * getattr(c, f"{name}_w"), rel=1e-14)
+        assert hr.K[i, ith] == pytest.approx(ref_force * getattr(c, f"{name}_theta"), rel=2e-15)
+        assert hr.K[i, ips] == pytest.approx(ref_force * getattr(c, f"{name}_psi"), rel=2e-15)
+        assert hr.D[i, ith] == pytest.approx(ref_force * rate * getattr(c, f"{name}_q"), rel=2e-15)
+        assert hr.D[i, ips] == pytest.approx(ref_force * rate * getattr(c, f"{name}_r"), rel=2e-15)
+        assert hr.D[i, iy] == pytest.approx(ref_force / V * getattr(c, f"{name}_v"), rel=2e-15)
+        assert hr.D[i, iz] == pytest.approx(ref_force / V * getattr(c, f"{name}_w"), rel=2e-15)
     # a hub velocity is an equivalent angle: y'/V acts like psi = -y'/V, z'/V like theta
     for name in ("Cy", "Cz", "Cm", "Cn"):
-        assert getattr(c, f"{name}_v") == pytest.approx(-getattr(c, f"{name}_psi"), rel=1e-13)
-        assert getattr(c, f"{name}_w") == pytest.approx(getattr(c, f"{name}_theta"), rel=1e-13)
+        assert getattr(c, f"{name}_v") == pytest.approx(-getattr(c, f"{name}_psi"), rel=2e-15)
+        assert getattr(c, f"{name}_w") == pytest.approx(getattr(c, f"{name}_theta"), rel=2e-15)
     # axisymmetry relations (any right-handed axes)
-    assert c.Cz_theta == pytest.approx(-c.Cy_psi, rel=1e-13)
-    assert c.Cy_theta == pytest.approx(c.Cz_psi, rel=1e-13)
-    assert c.Cm_theta == pytest.approx(c.Cn_psi, rel=1e-13)
-    assert c.Cn_theta == pytest.approx(-c.Cm_psi, rel=1e-13)
-    assert c.Cz_q == pytest.approx(-c.Cy_r, rel=1e-13)
-    assert c.Cy_q == pytest.approx(c.Cz_r, rel=1e-13)
-    assert c.Cm_q == pytest.approx(c.Cn_r, rel=1e-13)
-    assert c.Cn_q == pytest.approx(-c.Cm_r, rel=1e-13)
+    assert c.Cz_theta == pytest.approx(-c.Cy_psi, rel=1e-15)
+    assert c.Cy_theta == pytest.approx(c.Cz_psi, rel=1e-15)
+    assert c.Cm_theta == pytest.approx(c.Cn_psi, rel=1e-15)
+    assert c.Cn_theta == pytest.approx(-c.Cm_psi, rel=1e-15)
+    assert c.Cz_q == pytest.approx(-c.Cy_r, rel=1e-15)
+    assert c.Cy_q == pytest.approx(c.Cz_r, rel=1e-15)
+    assert c.Cm_q == pytest.approx(c.Cn_r, rel=1e-15)
+    assert c.Cn_q == pytest.approx(-c.Cm_r, rel=1e-15)
 
 
 def test_rodden_rose_roundtrip_and_sign_mapping(ref):
@@ -324,18 +318,20 @@ def test_rodden_rose_roundtrip_and_sign_mapping(ref):
     hr = houbolt_reed(prop, op, theodorsen=True)
     kw = dict(dynamic_pressure=op.dynamic_pressure, tip_radius=prop.tip_radius, airspeed=op.airspeed)
     K, D = matrices_from_rodden_rose(hr.coefficients, **kw)
-    np.testing.assert_allclose(K[np.ix_(IN_PLANE, IN_PLANE)], hr.K[np.ix_(IN_PLANE, IN_PLANE)], rtol=1e-14)
-    np.testing.assert_allclose(D[np.ix_(IN_PLANE, IN_PLANE)], hr.D[np.ix_(IN_PLANE, IN_PLANE)], rtol=1e-14)
+    # round-off: observed 1.8e-16 and 1.4e-16 relative; 2e-15
+    np.testing.assert_allclose(K[np.ix_(IN_PLANE, IN_PLANE)], hr.K[np.ix_(IN_PLANE, IN_PLANE)], rtol=2e-15)
+    np.testing.assert_allclose(D[np.ix_(IN_PLANE, IN_PLANE)], hr.D[np.ix_(IN_PLANE, IN_PLANE)], rtol=2e-15)
     # x aft, y starboard, z up (180 deg about y): normal force and yaw flip, relations survive
     flip = {"Fz": -1, "Mz": -1, "z": -1, "psi": -1}
     c2 = rodden_rose_coefficients(hr.K, hr.D, signs=flip, **kw)
     c = hr.coefficients
     assert c2.Cz_theta == -c.Cz_theta and c2.Cy_theta == c.Cy_theta and c2.Cn_psi == c.Cn_psi
-    assert c2.Cz_theta == pytest.approx(-c2.Cy_psi, rel=1e-13)
-    assert c2.Cn_theta == pytest.approx(-c2.Cm_psi, rel=1e-13)
+    assert c2.Cz_theta == pytest.approx(-c2.Cy_psi, rel=1e-15)
+    assert c2.Cn_theta == pytest.approx(-c2.Cm_psi, rel=1e-15)
     K2, D2 = matrices_from_rodden_rose(c2, signs=flip, **kw)
-    np.testing.assert_allclose(K2, K, rtol=1e-14, atol=0)
-    np.testing.assert_allclose(D2, D, rtol=1e-14, atol=0)
+    # observed 0 (sign flips are exact)
+    np.testing.assert_allclose(K2, K, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(D2, D, rtol=1e-15, atol=0)
     with pytest.raises(ValueError, match="unknown label"):
         rodden_rose_coefficients(hr.K, hr.D, signs={"Mx": -1}, **kw)
     with pytest.raises(ValueError, match=r"\+1 or -1"):
@@ -386,7 +382,7 @@ def test_coefficients_against_closed_form_integrals_zero_hub_radius():
     exact = _closed_form_coefficients(3, 0.2, R, prop.lift_slope, lam)
     for name, val in exact.items():
         # midpoint rule on a smooth integrand: relative error ~ h^2 |f'(1) - f'(0)| / (24 |I|)
-        # < 1e-7 for h = 1/4000
+        # < 1e-7 for h = 1/4000 (observed 3.8e-8: the estimate is the tolerance)
         assert c[name] == pytest.approx(val, rel=1e-7), name
 
 
@@ -402,9 +398,10 @@ def test_reference_coefficients_magnitude_against_closed_form(ref):
         # 8 midpoint strips (h = 0.1) differ from the exact integrals by up to 0.6 % (Cm_q,
         # the r^4 integral); the Euler-Maclaurin term h^2 (f'(1) - f'(x0)) / 24 predicts that
         # difference up to the O(h^4) remainder 7 h^4 |f'''(1) - f'''(x0)| / 5760 ~ 1e-6 of
-        # the integrals, so the corrected prediction must agree to 2e-5
+        # the integrals (observed 6.0e-3 and 1.9e-6), so the corrected prediction must agree to
+        # 1e-5 (the 1 % bound on the uncorrected sums is the physical claim)
         assert c[name] == pytest.approx(val, rel=1e-2), name
-        assert c[name] == pytest.approx(predicted[name], rel=2e-5), name
+        assert c[name] == pytest.approx(predicted[name], rel=1e-5), name
 
 
 # ----------------------------------------------------------------------------------------
@@ -458,7 +455,8 @@ def test_theodorsen_mixing_matches_lagged_lift_time_domain():
         alpha = _blade0_linear_alpha(prop, op, j, rate, times)
         spec = np.fft.fft(alpha)
         # the angle of attack of a quasi-static hub perturbation is a pure 1/rev signal
-        assert np.max(np.abs(spec[2:-1])) < 1e-12 * np.max(np.abs(spec))
+        # (observed 1.8e-16 of the 1/rev line; 2e-15)
+        assert np.max(np.abs(spec[2:-1])) < 2e-15 * np.max(np.abs(spec))
         # exact Theodorsen response at the blade frequency +Omega (and its conjugate at -Omega)
         spec_e = spec.copy()
         spec_e[1] *= C
@@ -466,8 +464,9 @@ def test_theodorsen_mixing_matches_lagged_lift_time_domain():
         alpha_e = np.fft.ifft(spec_e).real
         loads = _fixed_frame_mean_loads(prop, op, times, alpha_e)
         col = (hr.D if rate else hr.K)[:, j]
-        # discrete means of products of 1st harmonics on 32 samples are exact: round-off only
-        np.testing.assert_allclose(loads, col, rtol=0, atol=1e-12 * _scale(col), err_msg=f"{dof} {rate}")
+        # discrete means of products of 1st harmonics on 32 samples are exact: round-off only,
+        # observed 4.8e-16 of the column; 5e-15
+        np.testing.assert_allclose(loads, col, rtol=0, atol=5e-15 * _scale(col), err_msg=f"{dof} {rate}")
 
 
 def test_jones_mixing_matches_integrated_wagner_states():
@@ -482,10 +481,10 @@ def test_jones_mixing_matches_integrated_wagner_states():
     for dof, rate in CASES:
         j = HUB_DOFS.index(dof)
         alpha = _blade0_linear_alpha(prop, op, j, rate, fit_t)
-        # alpha(t) = p cos(Omega t) + s sin(Omega t), checked to round-off
+        # alpha(t) = p cos(Omega t) + s sin(Omega t), checked to round-off (observed 4.6e-16)
         basis = np.stack([np.cos(Om * fit_t), np.sin(Om * fit_t)], axis=1)
         (p, s), *_ = np.linalg.lstsq(basis, alpha, rcond=None)
-        assert np.max(np.abs(basis @ [p, s] - alpha)) < 1e-12 * np.max(np.abs(alpha))
+        assert np.max(np.abs(basis @ [p, s] - alpha)) < 5e-15 * np.max(np.abs(alpha))
 
         def rhs(t, z, p=p, s=s):
             al = p * np.cos(Om * t) + s * np.sin(Om * t)
@@ -504,8 +503,9 @@ def test_jones_mixing_matches_integrated_wagner_states():
         alpha_e = (1 - JONES_A1 - JONES_A2) * al + z[0] + z[1]
         loads = _fixed_frame_mean_loads(prop, op, times, alpha_e)
         col = (hr.D if rate else hr.K)[:, j]
-        # integration tolerance 1e-12 relative on O(1) lag states
-        np.testing.assert_allclose(loads, col, rtol=0, atol=1e-9 * _scale(col), err_msg=f"{dof} {rate}")
+        # integration tolerance 1e-12 relative on O(1) lag states: observed 2.5e-13 of the
+        # column; 2e-12 = 8x
+        np.testing.assert_allclose(loads, col, rtol=0, atol=2e-12 * _scale(col), err_msg=f"{dof} {rate}")
 
 
 def test_theodorsen_recovers_quasi_steady_as_k_vanishes():
@@ -517,7 +517,8 @@ def test_theodorsen_recovers_quasi_steady_as_k_vanishes():
     for option in (True, "jones"):
         th = houbolt_reed(prop, op, theodorsen=option)
         k = th.reduced_frequency
-        # |C(k) - 1| <= k (|ln(k/2)| + 2) for small k (|C_J - 1| <= k (A1/b1 + A2/b2) ~ 5 k)
+        # |C(k) - 1| <= k (|ln(k/2)| + 2) for small k (|C_J - 1| <= k (A1/b1 + A2/b2) ~ 5 k):
+        # an analytic bound, not a tolerance (the matrices use 65 % and 42 % of it)
         bound = np.max(k * (np.abs(np.log(k / 2)) + 6))
         assert bound < 1e-8
         np.testing.assert_allclose(th.K, qs.K, rtol=0, atol=bound * _scale(qs.K))
@@ -553,11 +554,11 @@ def test_transfer_and_hub_state_space(ref):
 
 
 def test_transfer_matrix(ref):
-    pytest.importorskip("whirlrom.transfer_matrix")
     prop, op = ref
     hr = houbolt_reed(prop, op)
     omega = np.linspace(0, 500, 11)
     tm = hr.transfer_matrix(omega)
+    assert isinstance(tm, TransferMatrix)
     np.testing.assert_allclose(tm.H, hr.transfer(omega), rtol=0, atol=0)
     assert tm.operating_point == op
     assert tm.provenance["method"] == "houbolt-reed"
@@ -598,15 +599,16 @@ def test_assumption_warnings(ref):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         hr = houbolt_reed(reference.propeller("flap"), op)  # blade model only used for geometry
-        assert np.max(np.abs(hr.steady_incidence)) < 1e-12
+        assert np.max(np.abs(hr.steady_incidence)) < 1e-15  # observed 1.1e-16 rad
 
 
 def test_theodorsen_stiffness_close_at_low_frequency_deviation_peaks_near_rotor_frequency():
     """Houbolt-Reed with Theodorsen against the exact Wagner spectra (independent paths: closed
     form with C(k) at the 1/rev reduced frequency vs the multi-blade linearisation of the
     Wagner-state model). At low frequency the stiffness terms agree to a few per cent
-    (measured: direct terms Fz/theta, Mz/theta 0.1-0.2 %, the lag cross terms Fy/theta,
-    My/theta 5.5 %; Jones's fit differs from C(k) by up to 2 %). Away from zero frequency the
+    (measured: direct terms up to 0.25 %, the lag cross terms Fy/theta, My/theta 5.5 %;
+    Jones's fit differs from C(k) by up to 2 %; the 1 % and 8 % limits are physical claims,
+    not numerical tolerances). Away from zero frequency the
     blades see the hub motion at |omega -/+ Omega| instead of Omega: the real-part (stiffness)
     deviation of the direct terms is largest near the rotor frequency (measured 18-23 % at
     24-25 Hz for Omega = 23 Hz) and falls again above it."""
