@@ -95,13 +95,14 @@ def test_quasi_steady_derivatives_equal_hand_derivation(qs_rigid, rotor_speed):
     for i, j in entries:
         err = np.max(np.abs(H[:, i, j] - Hh[:, i, j]))
         ref_mag = np.max(np.abs(Hh[:, i, j]))
-        # 1e-9 relative to the entry (round-off of sums over 24 strips is ~1e-15); entries that
-        # vanish by symmetry are compared with the largest entry instead
-        tol = 1e-9 * (ref_mag if ref_mag > 1e-6 * scale else scale)
+        # round-off of sums over 24 strips: observed 2.3e-15 of the entry; 3e-14 = 13x (entries
+        # that vanish by symmetry are compared with the largest entry instead)
+        tol = 3e-14 * (ref_mag if ref_mag > 1e-6 * scale else scale)
         assert err <= tol, (HUB_LOADS[i], HUB_DOFS[j], err, ref_mag)
     # in-plane motion produces no axial load and vice versa (axisymmetry), to round-off
+    # (observed 1.0e-16 of the largest entry; 1e-15)
     assert (
-        np.max(np.abs(H[:, np.ix_([0, 3], [1, 2, 4, 5])[0], np.ix_([0, 3], [1, 2, 4, 5])[1]])) < 1e-9 * scale
+        np.max(np.abs(H[:, np.ix_([0, 3], [1, 2, 4, 5])[0], np.ix_([0, 3], [1, 2, 4, 5])[1]])) < 1e-15 * scale
     )
 
 
@@ -115,7 +116,7 @@ def test_inertial_loads_of_rigid_blades_equal_closed_form():
     H0 = PropellerModel(ref.propeller("rigid"), "wagner").linearize(op).transfer(OMEGA_TEST)
     Mb, J, Om = p_mass.blades_mass, p_mass.polar_inertia, op.rotor_speed
     # the lumped values themselves, from the design table
-    assert Mb == pytest.approx(4.8, rel=1e-12) and J == pytest.approx(1.98, rel=1e-12)
+    assert Mb == pytest.approx(4.8, rel=2e-15) and J == pytest.approx(1.98, rel=2e-15)  # obs. 1.9e-16
     s = 1j * OMEGA_TEST
     expected = np.zeros_like(H1)
     for i in range(3):
@@ -126,7 +127,8 @@ def test_inertial_loads_of_rigid_blades_equal_closed_form():
     expected[:, 4, 5] = -J * Om * s
     expected[:, 5, 4] = J * Om * s
     diff = H1 - H0
-    assert np.max(np.abs(diff - expected)) <= 1e-9 * np.max(np.abs(expected))
+    # round-off: observed 1.5e-16 of the largest entry; 2e-15
+    assert np.max(np.abs(diff - expected)) <= 2e-15 * np.max(np.abs(expected))
 
 
 def test_harmonic_simulation_reproduces_transfer(wagner_flap):
@@ -156,9 +158,9 @@ def test_harmonic_simulation_reproduces_transfer(wagner_flap):
         H_sim = coef / (-1j * amp)
         H_lin = lin.transfer([w])[0][:, j]
         rel = np.abs(H_sim - H_lin) / np.max(np.abs(H_lin))
-        # 1e-3: acceptance; the measured error is ~1e-6 (kinematic nonlinearity O(amp) and
-        # the integrator tolerance)
-        assert np.max(rel) < 1e-3, (dof, rel)
+        # the acceptance limit is 1e-3; observed 1.8e-7 (the even-order nonlinearity goes into
+        # other harmonics, the integrator tolerance and the leftover transient remain); 1e-6
+        assert np.max(rel) < 1e-6, (dof, rel)
 
 
 def test_massless_transfer_is_linear_in_density():
@@ -166,8 +168,9 @@ def test_massless_transfer_is_linear_in_density():
     op1 = ref.operating_point()
     H1 = model.linearize(op1).transfer(OMEGA_TEST)
     H2 = model.linearize(op1.replace(density=2.5 * op1.density)).transfer(OMEGA_TEST)
-    # exact up to round-off: every load is proportional to rho for massless blades
-    assert np.max(np.abs(H2 - 2.5 * H1)) <= 1e-12 * np.max(np.abs(H2))
+    # exact up to round-off: every load is proportional to rho for massless blades (observed
+    # 1.1e-16 of the largest entry; 1e-15)
+    assert np.max(np.abs(H2 - 2.5 * H1)) <= 1e-15 * np.max(np.abs(H2))
 
 
 @pytest.mark.parametrize("blade", ["rigid", "flap"])
@@ -181,7 +184,8 @@ def test_axisymmetry_of_transfer(blade):
     for i, (j, sgn) in rot.items():
         P[j, i] = sgn
     Hr = P @ H @ P.T
-    assert np.max(np.abs(Hr - H)) <= 1e-10 * np.max(np.abs(H))
+    # round-off of the linearisation: observed 7.2e-15; 5e-14 = 7x
+    assert np.max(np.abs(Hr - H)) <= 5e-14 * np.max(np.abs(H))
     # the thrust tilt appears: at 5 deg the steady thrust rotates with the hub pitch
     if blade == "rigid":
         assert abs(H[0, 2, 4]) > 0
@@ -193,7 +197,8 @@ def test_multiblade_matrices_independent_of_azimuth(wagner_flap):
     for other in lins[1:]:
         for name in ("A", "B", "C", "D"):
             M0, M1 = getattr(lins[0], name), getattr(other, name)
-            assert np.max(np.abs(M0 - M1)) <= 1e-10 * np.max(np.abs(M0)), name
+            # round-off of the multi-blade transform: observed 7.3e-15; 5e-14 = 7x
+            assert np.max(np.abs(M0 - M1)) <= 5e-14 * np.max(np.abs(M0)), name
 
 
 def test_cyclic_flap_resonances_at_flap_frequency_plus_minus_rotor_speed(wagner_flap):
@@ -214,7 +219,7 @@ def test_cyclic_flap_resonances_at_flap_frequency_plus_minus_rotor_speed(wagner_
     S_b = np.sum(m * (r - e))
     k = (2 * math.pi * ref.FLAP_FREQUENCY_HZ) ** 2 * I_b
     w_beta = math.sqrt(k / I_b + Om**2 * (1 + e * S_b / I_b))
-    assert prop.hinge_stiffness == pytest.approx(k, rel=1e-12)
+    assert prop.hinge_stiffness == pytest.approx(k, rel=1e-15)  # observed 0
     op = ref.operating_point(density=0.1 * ref.DENSITY)
     lin = wagner_flap.linearize(op)
     omega = np.linspace(2 * math.pi * 5, 2 * math.pi * 90, 8001)
@@ -231,7 +236,31 @@ def test_cyclic_flap_resonances_at_flap_frequency_plus_minus_rotor_speed(wagner_
         ).x
         for i in inner
     ]
-    np.testing.assert_allclose(np.sort(peaks), [w_beta - Om, w_beta + Om], rtol=0.01)
+    # observed 3.0e-3 (regressing) and 8.6e-4 (advancing): the light aerodynamic stiffness and
+    # damping left at a tenth of the density shift the peaks; 1e-2 = 3.3x
+    np.testing.assert_allclose(np.sort(peaks), [w_beta - Om, w_beta + Om], rtol=1e-2)
+
+
+def test_wagner_states_decay_at_r_t_jones_rates():
+    """The lag states of the Wagner model against R. T. Jones's constants written out here
+    (b1, b2) = (0.0455, 0.3): with rigid massless blades the state equations
+    z_i' = (2 W / c) b_i (A_i alpha - z_i) do not feed back, so the poles of the linearised
+    propeller are -(2 W_j / c_j) b_i for every strip j, collective (real) and cyclic
+    (-+ i Omega in the fixed frame), W_j = sqrt(V^2 + (Omega r_j)^2) at windmilling."""
+    from scipy.optimize import linear_sum_assignment
+
+    model = PropellerModel(ref.propeller("rigid"), "wagner")
+    op = ref.operating_point()
+    prop = model.propeller
+    rates = 2 * np.hypot(op.airspeed, op.rotor_speed * prop.strip_radii) / prop.chords
+    expected = np.array([-b * rate + 1j * m * op.rotor_speed
+                         for b in (0.0455, 0.3) for rate in rates for m in (-1, 0, 1)])
+    poles = model.linearize(op).poles
+    assert poles.size == expected.size
+    cost = np.abs(poles[:, None] - expected[None, :])
+    r, c = linear_sum_assignment(cost)
+    # round-off: observed 7.6e-16 relative; 1e-14 (W. P. Jones's b1 = 0.041 would give 10 %)
+    assert np.max(cost[r, c] / np.abs(expected[c])) < 1e-14
 
 
 def blade_element_thrust_torque(prop, op):
@@ -252,8 +281,9 @@ def blade_element_thrust_torque(prop, op):
 def test_trim_windmilling_has_no_steady_loads(blade):
     model = PropellerModel(ref.propeller(blade), "wagner")
     tr = model.trim(ref.operating_point())
-    # no loads: the only steady force, centrifugal, cancels over the blades
-    assert np.max(np.abs(tr.hub_loads)) < 1e-9
+    # no loads: the only steady force, centrifugal, cancels over the blades (observed 1.1e-11 N
+    # of centrifugal forces ~1e4 N per blade; 1e-10)
+    assert np.max(np.abs(tr.hub_loads)) < 1e-10
     assert np.max(np.abs(tr.states), initial=0.0) < 1e-12
 
 
@@ -267,9 +297,10 @@ def test_trim_thrust_and_torque_equal_blade_element_sum(rotor_speed, aero):
     tr = PropellerModel(prop, aero).trim(op)
     T, Q = blade_element_thrust_torque(prop, op)
     assert T > 0 and Q > 0
-    assert tr.thrust == pytest.approx(T, rel=1e-8)
-    assert tr.torque == pytest.approx(Q, rel=1e-8)
-    assert np.max(np.abs(tr.hub_loads[[1, 2, 4, 5]])) < 1e-8 * T
+    # round-off: observed 5.7e-16 (thrust), 3.8e-16 (torque), 5.4e-15 T (in-plane loads)
+    assert tr.thrust == pytest.approx(T, rel=5e-15)
+    assert tr.torque == pytest.approx(Q, rel=5e-15)
+    assert np.max(np.abs(tr.hub_loads[[1, 2, 4, 5]])) < 5e-14 * T
 
 
 def test_flap_trim_coning_balances_hinge_moment():
@@ -296,7 +327,8 @@ def test_flap_trim_coning_balances_hinge_moment():
         return aero - centrifugal - prop.hinge_stiffness * b
 
     beta = brentq(hinge_moment, -0.3, 0.3, xtol=1e-15)
-    assert tr.coning == pytest.approx(beta, rel=1e-9)
+    # observed 0; the trim's Newton tolerance (residual 1e-13, step 1e-15) bounds it
+    assert tr.coning == pytest.approx(beta, rel=1e-13)
     assert beta > 0
 
 
