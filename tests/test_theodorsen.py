@@ -36,6 +36,15 @@ def _theodorsen_kv(k):
     return special.kv(1, z) / (special.kv(0, z) + special.kv(1, z))
 
 
+def test_jones_constants_are_r_t_jones_values():
+    """The constants of the two-state Wagner approximation, pinned to their source: R. T.
+    Jones, "Operational treatment of the nonuniform-lift theory in airplane dynamics", NACA
+    Report 667 (1938), phi(tau) = 1 - 0.165 exp(-0.0455 tau) - 0.335 exp(-0.3 tau) (also in
+    Bisplinghoff, Ashley & Halfman, *Aeroelasticity*, 1955). W. P. Jones's different fit
+    (0.165, 0.335, 0.041, 0.32) must not creep in."""
+    assert (JONES_A1, JONES_A2, JONES_B1, JONES_B2) == (0.165, 0.335, 0.0455, 0.3)
+
+
 @pytest.mark.parametrize(("k", "F", "G"), TABLE)
 def test_tabulated_values(k, F, G):
     C = theodorsen(k)
@@ -48,10 +57,15 @@ def test_limits():
     assert theodorsen(0.0) == 1.0
     assert theodorsen(np.inf) == 0.5
     assert jones_lift_deficiency(0.0) == 1.0
-    assert jones_lift_deficiency(np.inf) == pytest.approx(0.5, abs=1e-15)
-    # approach to the limits: |C - 1| ~ k |ln k| for small k, |C - 1/2| ~ 1/(8k) for large k
-    assert abs(theodorsen(1e-8) - 1.0) < 1e-6
-    assert abs(theodorsen(1e8) - 0.5) < 2e-9
+    # 1 - 0.165 - 0.335 in floating point: observed 5.6e-17 from 1/2
+    assert jones_lift_deficiency(np.inf) == pytest.approx(0.5, abs=5e-16)
+    # approach to the limits: |C - 1| = k sqrt(pi^2/4 + (ln(k/2) + gamma)^2) (1 + O(k ln k))
+    # for small k, |C - 1/2| = 1/(8k) (1 + O(1/k^2)) for large k; the neglected terms are
+    # 2e-7 and 1e-16 relative here, round-off 5e-10 and 1e-7
+    k = 1e-8
+    small = k * math.hypot(math.pi / 2, math.log(k / 2) + np.euler_gamma)
+    assert abs(theodorsen(k) - 1.0) == pytest.approx(small, rel=1e-6)
+    assert abs(theodorsen(1e8) - 0.5) == pytest.approx(1 / 8e8, rel=1e-6)
 
 
 def test_against_modified_bessel_formula():
@@ -59,8 +73,8 @@ def test_against_modified_bessel_formula():
     C = theodorsen(k)
     Ck = _theodorsen_kv(k)
     # two algebraically identical formulas through different library functions: agreement to
-    # a few ulps of |C| (which lies in [1/2, 1])
-    assert np.max(np.abs(C - Ck)) < 1e-13
+    # a few ulps of |C| (which lies in [1/2, 1]): observed 3.3e-16; 3e-15
+    assert np.max(np.abs(C - Ck)) < 3e-15
 
 
 def test_asymptotic_branches_and_continuity():
@@ -73,10 +87,10 @@ def test_asymptotic_branches_and_continuity():
     expect = 0.5 + 1 / (16 * kl**2) - 1j / (8 * kl)
     assert np.all(np.abs(theodorsen(kl) - expect) < 1.0 / kl**3)
     assert theodorsen(1e300) == pytest.approx(0.5 - 1j / 8e300, abs=1e-300)
-    # the branch switches (1e-12 and 1e3) are continuous to round-off
+    # the branch switches (1e-12 and 1e3) are continuous to round-off (observed 2.9e-16; 3e-15)
     for kb in (1e-12, 1e3):
         lo, hi = theodorsen(kb * (1 - 1e-12)), theodorsen(kb * (1 + 1e-12))
-        assert abs(hi - lo) < 1e-13
+        assert abs(hi - lo) < 3e-15
 
 
 def test_sign_and_shape():
@@ -93,8 +107,9 @@ def test_sign_and_shape():
 def test_jones_close_to_theodorsen():
     k = np.concatenate([np.logspace(-4, 1, 2000), [0.0, np.inf]])
     d = np.abs(jones_lift_deficiency(k) - theodorsen(k))
-    # R. T. Jones's fit is quoted as accurate to 1-2 %: here 2 % of the steady value C(0) = 1.
-    # (Relative to |C(k)| the largest error is 2.3 %, near k = 0.56.)
+    # R. T. Jones's fit is quoted as accurate to 1-2 %: here 2 % of the steady value C(0) = 1
+    # (a property of the fit, observed 1.45 %; relative to |C(k)| the largest error is 2.3 %,
+    # near k = 0.56).
     assert d.max() <= 0.02
 
 
@@ -108,20 +123,21 @@ def test_jones_frequency_response_is_fourier_transform_of_wagner_jones():
         re, _ = integrate.quad(dev, 0, np.inf, weight="cos", wvar=k, limit=200)
         im, _ = integrate.quad(dev, 0, np.inf, weight="sin", wvar=k, limit=200)
         C_quad = 1.0 + 1j * k * (re - 1j * im)
-        # quadrature (QAWF) accuracy ~1e-10 on this smooth exponential integrand
-        assert abs(C_quad - jones_lift_deficiency(k)) < 1e-8
+        # quadrature (QAWF) on this smooth exponential integrand: observed 7.2e-16; 1e-14
+        assert abs(C_quad - jones_lift_deficiency(k)) < 1e-14
 
 
 def test_wagner_jones_values():
     assert wagner_jones(0.0) == pytest.approx(1 - JONES_A1 - JONES_A2, abs=1e-15)
-    assert wagner_jones(0.0) == pytest.approx(0.5, abs=1e-15)
+    assert wagner_jones(0.0) == pytest.approx(0.5, abs=5e-16)  # observed 5.6e-17
     assert wagner_jones(1e4) == pytest.approx(1.0, abs=1e-15)
     tau = np.linspace(0, 200, 500)
     assert np.all(np.diff(wagner_jones(tau)) > 0)
-    # indicial slope at 0+: A1 b1 + A2 b2
+    # indicial slope at 0+: A1 b1 + A2 b2 (forward difference: truncation h phi'' / (2 phi')
+    # ~ 1.4e-7, observed 1.4e-7; 1e-6)
     h = 1e-6
     slope = (wagner_jones(h) - wagner_jones(0.0)) / h
-    assert slope == pytest.approx(JONES_A1 * JONES_B1 + JONES_A2 * JONES_B2, rel=1e-5)
+    assert slope == pytest.approx(JONES_A1 * JONES_B1 + JONES_A2 * JONES_B2, rel=1e-6)
 
 
 @pytest.mark.parametrize("func", [theodorsen, jones_lift_deficiency])
