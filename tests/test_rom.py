@@ -44,8 +44,11 @@ IN_PLANE = ("y", "z", "theta", "psi")
 OMEGA = np.linspace(0.0, 2.0 * math.pi * ref.BAND_HZ, ref.N_FREQUENCIES)
 # Midpoints of the grid: between the fitted samples (interpolation by the ROM itself).
 OMEGA_MID = 0.5 * (OMEGA[1:] + OMEGA[:-1])
-# Acceptance tolerance of DESIGN.md rung 4 (ROM vs exact spectra).
-TOL_ROM = 1e-3
+# ROM vs exact spectra: the acceptance limit 1e-3 is the ceiling. A ROM of pulse-identified
+# spectra sits within the fit tolerance (default 1e-4, on the fitted data) plus the
+# identification error (<= 3e-6) of the exact spectra: observed 1.8e-5 (rigid), 3.4e-5 (flap)
+# and 3.2e-5 (windowed samples), between the grid points as on it.
+TOL_ROM = 1e-4
 
 
 # ------------------------------------------------------------------------------------------
@@ -157,8 +160,9 @@ def test_rom_of_pulse_spectra_matches_exact_spectra(blade):
     assert rom.error.max() <= 1e-4                      # the default tol, on the fitted data
     for omega in (OMEGA, OMEGA_MID):
         H_ex = _exact_in_plane(blade, omega)
-        # the vanishing entries must vanish in the exact H (else the column scale is wrong)
-        assert np.abs(H_ex[:, [0, 3], :]).max() < 1e-9 * np.abs(H_ex).max()
+        # the vanishing entries must vanish in the exact H (else the column scale is wrong):
+        # round-off, observed 6.5e-16; 1e-14
+        assert np.abs(H_ex[:, [0, 3], :]).max() < 1e-14 * np.abs(H_ex).max()
         scale = _scales(_exact_in_plane(blade, OMEGA), HUB_LOADS, IN_PLANE)
         err = _rel_errors(rom.transfer(omega), H_ex, scale)
         assert err.max() <= TOL_ROM, f"{blade}: ROM vs exact {err.max():.3e}\n{err}"
@@ -168,7 +172,7 @@ def test_rom_of_pulse_spectra_matches_exact_spectra(blade):
     # compare() against the exact spectra gives the same number as computed here
     exact_tm = TransferMatrix(OMEGA, _exact_in_plane(blade, OMEGA), inputs=IN_PLANE)
     grid_err = _rel_errors(rom.transfer(OMEGA), exact_tm.H, scale)
-    assert rom.compare(exact_tm).relative == pytest.approx(grid_err, rel=1e-9, abs=1e-15)
+    assert rom.compare(exact_tm).relative == pytest.approx(grid_err, rel=1e-14, abs=0)  # observed 0
     # number of states: reported; small compared with the exact model's
     assert rom.n_states <= _linear(blade).n_states
     print(f"{blade}: {rom.n_poles} poles, {rom.n_states} states, ROM vs exact "
@@ -200,12 +204,14 @@ def test_flap_rom_poles_include_the_exact_cyclic_flap_poles():
     rom = _rom("flap")
     for p in excited:
         rel = np.min(np.abs(rom.poles - p)) / abs(p)
-        assert rel <= 1e-3, f"exact flap pole {p} not in the ROM (closest {rel:.2e})"
+        # observed 3.1e-6; 1.5e-5 = 5x
+        assert rel <= 1.5e-5, f"exact flap pole {p} not in the ROM (closest {rel:.2e})"
         print(f"flap pole {p:.4f}: ROM pole error {rel:.2e}")
     table = rom.pole_table()
     k = int(np.argmin(np.abs(table.poles - excited[0])))
-    assert table.frequency_hz[k] == pytest.approx(excited[0].imag / (2 * math.pi), rel=1e-3)
-    assert table.damping_ratio[k] == pytest.approx(-excited[0].real / abs(excited[0]), rel=1e-2)
+    # observed 3.0e-6 (frequency) and 9.7e-6 (damping ratio); 5x
+    assert table.frequency_hz[k] == pytest.approx(excited[0].imag / (2 * math.pi), rel=1.5e-5)
+    assert table.damping_ratio[k] == pytest.approx(-excited[0].real / abs(excited[0]), rel=5e-5)
     # a single whirl mode: rank-one residue, one state pair
     assert table.n_states[k] == 2
 
@@ -252,7 +258,10 @@ def test_rom_time_response_matches_nonlinear_simulation(blade):
     # forces against the largest force, moments against the largest moment (Fx, Mx vanish at
     # linear order: their peaks are second-order effects)
     rel = np.concatenate([err[:3] / peak[:3].max(), err[3:] / peak[3:].max()])
-    assert rel.max() <= 1e-3, f"{blade}: time-domain error / peak {rel}"
+    # the acceptance limit is 1e-3; observed 3.7e-5 (rigid) and 1.2e-4 (flap): the ROM's fit
+    # error and the nonlinearity of the simulation at 1e-5 hub motion
+    tol = {"rigid": 2e-4, "flap": 5e-4}[blade]
+    assert rel.max() <= tol, f"{blade}: time-domain error / peak {rel}"
     print(f"{blade}: time-domain error {rel.max():.2e} of the peak")
 
 
@@ -273,8 +282,9 @@ def test_to_control_frequency_response_and_closed_loop():
     G = np.moveaxis(np.asarray(resp.complex).reshape(len(rom.outputs), len(rom.inputs), w.size), -1, 0)
     H = G + (1j * w)[:, None, None] * D1 + (1j * w)[:, None, None] ** 2 * D2
     ref_H = rom.transfer(w)
-    # two evaluation algorithms (python-control vs modal evaluation): round-off agreement
-    assert np.abs(H - ref_H).max() <= 1e-9 * np.abs(ref_H).max()
+    # two evaluation algorithms (python-control vs modal evaluation): round-off agreement,
+    # observed 4.6e-16; 5e-15
+    assert np.abs(H - ref_H).max() <= 5e-15 * np.abs(ref_H).max()
     # the docstring's recipe: D2 into the mass, D1 into the damping, sys in positive feedback,
     # gives the eigenvalues of CoupledSystem (its own assembly of the same equations)
     pyl = ref.pylon("flap")
@@ -293,7 +303,8 @@ def test_to_control_frequency_response_and_closed_loop():
     loop = control.feedback(struct, sys, sign=1)
     lam_ctrl = np.linalg.eigvals(loop.A)
     lam_cs = CoupledSystem(pyl, rom, op).eigenvalues
-    assert _pole_errors(lam_ctrl, lam_cs).max() <= 1e-8
+    # observed 9.1e-15 (two assemblies of the same equations); 1e-13
+    assert _pole_errors(lam_ctrl, lam_cs).max() <= 1e-13
 
 
 # ------------------------------------------------------------------------------------------
@@ -309,8 +320,9 @@ def test_coupled_whirl_eigenvalues_match_exact_coupled_system(blade):
     e = CoupledSystem(pyl, _linear(blade), op).structural_modes().eigenvalues
     assert a.size == e.size == 2            # backward and forward whirl
     err = _pole_errors(a, e)
-    # rung 5 asks 0.1 % on the flutter point; the ROM is ~1e-4 from the exact spectra
-    assert err.max() <= 1e-4, f"{blade}: coupled eigenvalue errors {err}"
+    # the flutter point's acceptance limit is 0.1 %; observed 5.2e-6 (rigid) and 3.9e-5 (flap)
+    tol = {"rigid": 3e-5, "flap": 1e-4}[blade]
+    assert err.max() <= tol, f"{blade}: coupled eigenvalue errors {err}"
     print(f"{blade}: whirl eigenvalue error {err.max():.2e}")
 
 
@@ -320,13 +332,15 @@ def test_coupled_whirl_eigenvalues_match_exact_coupled_system(blade):
 def test_known_model_recovered_with_minimal_states():
     tm, (poles, residues, poly, states) = _known_tm()
     rom = fit_rom(tm, n_poles=poles.size)
-    # exact data of the model's own form: poles and spectra to near round-off
-    assert _pole_errors(rom.poles, poles).max() <= 1e-8
+    # exact data of the model's own form: poles and spectra to near round-off (observed
+    # 2.3e-12 and 3.3e-15 of the largest value)
+    assert _pole_errors(rom.poles, poles).max() <= 2e-11
     H_true = rational(1j * OMEGA_MID, poles, residues, poly)
-    assert np.abs(rom.transfer(OMEGA_MID) - H_true).max() <= 1e-8 * np.abs(H_true).max()
+    assert np.abs(rom.transfer(OMEGA_MID) - H_true).max() <= 3e-14 * np.abs(H_true).max()
     # minimal per pole: the states are the residue ranks of the construction (pairs twice)
     assert rom.n_states == states
-    assert np.allclose(rom.D, np.array(poly), rtol=1e-6, atol=1e-6 * np.abs(poly[0]).max())
+    # observed 1.6e-13 of the largest D0 entry
+    assert np.allclose(rom.D, np.array(poly), rtol=1e-12, atol=1e-12 * np.abs(poly[0]).max())
     # and "auto" finds that order by itself, with either entry weighting
     for weights in ("relative", "uniform"):
         auto = fit_rom(tm, tol=1e-8, entry_weights=weights)
@@ -340,7 +354,8 @@ def test_windowed_samples_fit_the_model_itself():
     assert tm.abscissa == 15.0
     rom = fit_rom(tm, n_poles=poles.size)
     H_true = rational(1j * OMEGA, poles, residues, poly)
-    assert np.abs(rom.transfer(OMEGA) - H_true).max() <= 1e-7 * np.abs(H_true).max()
+    # observed 1.5e-14 of the largest value; 1.5e-13
+    assert np.abs(rom.transfer(OMEGA) - H_true).max() <= 1.5e-13 * np.abs(H_true).max()
     assert rom.error.abscissa == 15.0
     with pytest.raises(ValueError, match="abscissa"):
         fit_rom(tm, "roger")
@@ -365,7 +380,7 @@ def test_unstable_poles_are_kept_and_reported():
         rom = fit_rom(tm, n_poles=poles.size)
     assert not rom.is_stable
     unstable = poles[poles.real > 0]
-    assert _pole_errors(rom.poles, unstable).max() <= 1e-8
+    assert _pole_errors(rom.poles, unstable).max() <= 1e-14  # observed 8.4e-16
     assert "UNSTABLE" in rom.fit_report()
 
 
@@ -423,7 +438,7 @@ def test_poor_fit_warns_with_the_achieved_error():
     scale = np.abs(tm.H).max(axis=0)
     achieved = _rel_errors(rom.transfer(OMEGA), tm.H, scale).max()
     assert f"{achieved:.3g}" in str(rec[0].message)
-    assert rom.error.max() == pytest.approx(achieved, rel=1e-9)
+    assert rom.error.max() == pytest.approx(achieved, rel=1e-14)  # observed 0
     # Roger and minimum state with real lags: poor on whirl-shifted complex poles, and say so
     for method in ("roger", "minimum-state"):
         with pytest.warns(FitWarning, match=method):
@@ -445,12 +460,13 @@ def test_roger_and_minimum_state_roms_are_consistent_models():
     assert rog_auto.n_states <= rog.n_states and rog_auto.error.max() <= rog.error.max()
     # default lag roots 1.7 omega_max (j/(n+1))^2 (tau = 1 s): the poles -beta_j
     beta = 1.7 * OMEGA[-1] * (np.arange(1, 4) / 4) ** 2
-    assert np.allclose(np.sort(-rog.poles.real), beta, rtol=1e-12)
+    assert np.allclose(np.sort(-rog.poles.real), beta, rtol=1e-14, atol=0)  # observed 0
     for rom in (rog, ms, rog_auto):
         # the realised state space reproduces the reported error on the grid
         scale = np.abs(tm.H).max(axis=0)
+        # observed 4.2e-15; 5e-14
         assert _rel_errors(rom.transfer(OMEGA), tm.H, scale).max() == pytest.approx(
-            rom.error.max(), rel=1e-6)
+            rom.error.max(), rel=5e-14)
         assert np.all(rom.poles.real < 0)
 
 
@@ -522,7 +538,7 @@ def test_fit_report_and_accessors():
     assert prov["whirlrom_version"] == whirlrom.__version__
     # the flap blades' inertia appears as D2: -M_b on the in-plane forces (d'Alembert)
     blade_mass = ref.propeller("flap").blades_mass
-    assert rom.D2[1, 0] == pytest.approx(-blade_mass, rel=1e-3)
+    assert rom.D2[1, 0] == pytest.approx(-blade_mass, rel=5e-5)  # observed 9.2e-6
     with pytest.raises(AttributeError):
         rom.A = rom.A                                           # frozen
     with pytest.raises(ValueError):
