@@ -41,13 +41,15 @@ def test_noise_free_recovery(method):
     y, lam, R = _record()
     r = method(y, DT)
     assert r.order == 6  # chosen from the singular-value gap
-    # tolerance: noise-free data, round-off amplified by the Hankel SVD (~1e-12 observed)
-    assert r.poles == pytest.approx(lam, rel=1e-9)
-    assert r.frequency_hz == pytest.approx(np.abs(lam.imag) / (2 * np.pi), rel=1e-9)
-    assert r.damping_ratio == pytest.approx(ZETA, abs=1e-9)
-    assert r.amplitudes == pytest.approx(2 * np.abs(R), rel=1e-8)
-    assert r.phases == pytest.approx(np.angle(R), abs=1e-8)
-    assert r.reconstruct(N) == pytest.approx(y, abs=1e-9 * np.abs(y).max())
+    # noise-free data, round-off amplified by the Hankel SVD: observed 3.4e-14 (poles),
+    # 3.2e-14 (frequencies), 9.4e-15 (damping ratios), 1.6e-12 (amplitudes), 7.8e-13 rad
+    # (phases), 2.6e-13 of the peak (reconstruction); about 10x each
+    assert r.poles == pytest.approx(lam, rel=3e-13)
+    assert r.frequency_hz == pytest.approx(np.abs(lam.imag) / (2 * np.pi), rel=3e-13)
+    assert r.damping_ratio == pytest.approx(ZETA, abs=1e-13)
+    assert r.amplitudes == pytest.approx(2 * np.abs(R), rel=1e-11)
+    assert r.phases == pytest.approx(np.angle(R), abs=5e-12)
+    assert r.reconstruct(N) == pytest.approx(y, abs=3e-12 * np.abs(y).max())
 
 
 @pytest.mark.parametrize("method", [matrix_pencil, era])
@@ -59,11 +61,13 @@ def test_slightly_noisy_recovery(method, seed):
     sigma / (A N_eff^1.5 dt) ~ 1e-3 rad/s, i.e. ~2e-5 relative in frequency and in zeta. The
     tolerances (1e-3 relative, 1e-3 absolute) leave a factor of ~50 for the suboptimality of
     the subspace methods. (With noise scaled to the peak of the growing mode instead, the
-    9 Hz mode's SNR drops 60-fold and the error rises to ~1e-3 as this estimate predicts.)"""
+    9 Hz mode's SNR drops 60-fold and the error rises to ~1e-3 as this estimate predicts.)
+    Observed: 2.1e-5 relative in frequency and 1.5e-5 absolute in zeta, at the Cramer-Rao
+    scale; the tolerances (1e-4 both) are 5x and 7x that."""
     y, lam, _ = _record(noise=1e-3, seed=seed)
     r = method(y, DT, order=6)
-    assert r.frequency_hz == pytest.approx(F_HZ * np.sqrt(1 - ZETA**2), rel=1e-3)
-    assert r.damping_ratio == pytest.approx(ZETA, abs=1e-3)
+    assert r.frequency_hz == pytest.approx(F_HZ * np.sqrt(1 - ZETA**2), rel=1e-4)
+    assert r.damping_ratio == pytest.approx(ZETA, abs=1e-4)
     # the automatic order still finds the three pairs above the noise floor
     assert method(y, DT).order == 6
 
@@ -71,13 +75,13 @@ def test_slightly_noisy_recovery(method, seed):
 def test_single_channel_and_complex_record():
     y, lam, _ = _record()
     r = matrix_pencil(y[:, 0], DT)
-    assert r.poles == pytest.approx(lam, rel=1e-9)
+    assert r.poles == pytest.approx(lam, rel=5e-14)  # observed 4.9e-15
     assert r.amplitudes.shape == (1, 3)
     # a complex record keeps every pole (no pairing)
     t = np.arange(400) * DT
     z = np.exp(lam[0] * t) + 0.5 * np.exp(lam[2] * t)
     rc = era(z, DT)
-    assert rc.poles.size == 2 and rc.poles == pytest.approx(lam[[0, 2]], rel=1e-9)
+    assert rc.poles.size == 2 and rc.poles == pytest.approx(lam[[0, 2]], rel=5e-14)  # obs. 3.4e-15
 
 
 def test_order_selection():
@@ -143,6 +147,6 @@ def test_damping_of_a_simulated_coupled_free_decay():
     assert osc.size == 2
     for lam in ms.eigenvalues:
         i = int(np.argmin(np.abs(osc - lam)))
-        # tolerance: noise-free record, expm round-off (~1e-14) amplified by the pencil
-        assert osc[i] == pytest.approx(lam, rel=1e-8)
+        # noise-free record, expm round-off amplified by the pencil: observed 5.9e-15; 5e-14
+        assert osc[i] == pytest.approx(lam, rel=5e-14)
     assert (ms.damping_ratio < 0).any() and (ms.damping_ratio > 0).any()
