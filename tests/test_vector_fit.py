@@ -75,15 +75,16 @@ def test_recovers_known_rational_matrix(seed, p, m, n_pairs, n_real, polynomial_
     F = rational(s, poles, residues, poly)
     res = vector_fit(s, F, poles.size, polynomial_order)
 
-    # poles to 1e-8 relative: exact data, so only round-off limits the recovery (~1e-12)
-    assert np.max(pole_errors(res.poles, poles)) < 1e-8
-    # evaluation to 1e-10 of the largest magnitude, on the grid, between the grid points,
-    # and on the other sampling line (i omega for off-axis data, a + i omega otherwise)
+    # exact data, so only round-off limits the recovery: over the 12 examples observed 2.9e-14
+    # (poles), 5.4e-14 of the largest magnitude (evaluation on the grid, between the grid
+    # points and on the other sampling line: i omega for off-axis data, a + i omega otherwise)
+    # and 2.8e-14 (the fit's own error); 1e-12 each leaves room for other draws of the models
+    assert np.max(pole_errors(res.poles, poles)) < 1e-12
     om_mid = 0.5 * (omega[1:] + omega[:-1])
     for pts in (s, shift + 1j * om_mid, (0.5 - shift) + 1j * om_mid):
         ref = rational(pts, poles, residues, poly)
-        assert np.max(np.abs(res.evaluate(pts) - ref)) < 1e-10 * np.max(np.abs(ref))
-    assert res.relative_error < 1e-10
+        assert np.max(np.abs(res.evaluate(pts) - ref)) < 1e-12 * np.max(np.abs(ref))
+    assert res.relative_error < 1e-12
     assert res.polynomial.shape == (n_poly, p, m)
 
 
@@ -121,14 +122,15 @@ def test_gustavsen_semlyen_18_poles_scalar():
     F = rational(s, poles, res[:, None, None], [np.full((1, 1), GS_D), np.full((1, 1), GS_E)])[:, 0, 0]
     fit = vector_fit(s, F, 18, polynomial_order=1)
     assert fit.shape == (1, 1) and fit.n_poles == 18
-    # poles and residues to 1e-8 relative (exact data; round-off recovery is ~1e-12)
-    assert np.max(pole_errors(fit.poles, poles)) < 1e-8
+    # exact data, round-off recovery: observed 1.6e-13 (poles), 2.7e-12 (residues), 1.9e-12
+    # (D, E), 1.9e-13 of the peak (evaluation between the samples)
+    assert np.max(pole_errors(fit.poles, poles)) < 1e-12
     order = linear_sum_assignment(np.abs(fit.poles[None, :] - poles[:, None]))[1]
-    assert np.max(np.abs(fit.residues[order, 0, 0] - res) / np.abs(res)) < 1e-8
-    assert fit.polynomial[:, 0, 0] == pytest.approx([GS_D, GS_E], rel=1e-8)
+    assert np.max(np.abs(fit.residues[order, 0, 0] - res) / np.abs(res)) < 2e-11
+    assert fit.polynomial[:, 0, 0] == pytest.approx([GS_D, GS_E], rel=2e-11)
     f_mid = 2j * np.pi * np.linspace(1.0, 1e5, 777)
     ref = rational(f_mid, poles, res[:, None, None], [np.full((1, 1), GS_D), np.full((1, 1), GS_E)])
-    assert np.max(np.abs(fit.evaluate(f_mid) - ref)) < 1e-10 * np.max(np.abs(ref))
+    assert np.max(np.abs(fit.evaluate(f_mid) - ref)) < 2e-12 * np.max(np.abs(ref))
 
 
 def test_gustavsen_semlyen_two_element_common_poles():
@@ -141,9 +143,10 @@ def test_gustavsen_semlyen_two_element_common_poles():
     D = [np.array([[GS_D, 2 * GS_D]]), np.array([[GS_E, 3 * GS_E]])]
     F = rational(s, poles, R, D)
     fit = vector_fit(s, F, 18, polynomial_order=1)
-    assert np.max(pole_errors(fit.poles, poles)) < 1e-8
-    assert np.max(np.abs(fit.polynomial - np.array(D))) < 1e-8 * np.max(np.abs(D), axis=None)
-    assert np.max(fit.max_error_per_entry) < 1e-10
+    # observed 7.8e-13 (poles), 9.6e-12 of the largest D (polynomial), 1.4e-13 (fit error)
+    assert np.max(pole_errors(fit.poles, poles)) < 5e-12
+    assert np.max(np.abs(fit.polynomial - np.array(D))) < 5e-11 * np.max(np.abs(D), axis=None)
+    assert np.max(fit.max_error_per_entry) < 1e-12
 
 
 # ------------------------------------------------------------------------------------------
@@ -163,9 +166,10 @@ def test_unstable_pair_kept_without_flipping():
     s = 1j * np.linspace(0.1, 10.0, 300)
     F = rational(s, poles, R)
     fit = vector_fit(s, F, 5)
-    assert np.max(pole_errors(fit.poles, poles)) < 1e-8
+    # round-off: observed 3.1e-14 (poles) and 3.7e-14 (fit error)
+    assert np.max(pole_errors(fit.poles, poles)) < 3e-13
     assert np.sum(fit.poles.real > 0) == 2
-    assert fit.max_error_per_entry.max() < 1e-8
+    assert fit.max_error_per_entry.max() < 3e-13
 
 
 def test_unstable_pair_lost_with_stable_true():
@@ -177,7 +181,7 @@ def test_unstable_pair_lost_with_stable_true():
     assert np.all(fit.poles.real < 0)
     # the flipped pair cannot reproduce the data: nowhere near the unstable pole, large error
     assert np.min(np.abs(fit.poles - (0.05 + 2j))) > 0.05
-    assert fit.relative_error > 1e-2
+    assert fit.relative_error > 0.3  # observed 0.94: the data cannot be fitted at all
 
 
 def test_stable_flag_is_harmless_on_stable_data():
@@ -187,8 +191,9 @@ def test_stable_flag_is_harmless_on_stable_data():
     F = rational(s, poles, R, poly)
     a = vector_fit(s, F, 7, 0, stable=True)
     b = vector_fit(s, F, 7, 0, stable=False)
-    assert np.max(pole_errors(a.poles, poles)) < 1e-8
-    assert np.max(pole_errors(b.poles, poles)) < 1e-8
+    # round-off: observed 1.1e-14 both
+    assert np.max(pole_errors(a.poles, poles)) < 1e-13
+    assert np.max(pole_errors(b.poles, poles)) < 1e-13
     del rng
 
 
@@ -199,9 +204,10 @@ def test_spurious_poles_removed_when_over_ordered():
     fit = vector_fit(s, F, 9)  # 4 more poles than the data hold
     assert fit.removed_poles.size >= 1
     assert fit.n_poles + fit.removed_poles.size == 9
-    # the kept poles are the true ones (the extra ones had no contribution above 1e-6)
-    assert np.max(pole_errors(fit.poles, poles)) < 1e-8
-    assert fit.max_error_per_entry.max() < 1e-8
+    # the kept poles are the true ones (the extra ones had no contribution above 1e-6):
+    # observed 1.9e-15 (poles) and 1.3e-14 (fit error)
+    assert np.max(pole_errors(fit.poles, poles)) < 2e-14
+    assert fit.max_error_per_entry.max() < 1e-13
     kept = vector_fit(s, F, 9, remove_spurious=False)
     assert kept.n_poles == 9
 
@@ -211,10 +217,11 @@ def test_off_axis_samples_recover_unstable_pair():
     poles, R = unstable_2x2()
     s = 0.3 + 1j * np.linspace(0.1, 10.0, 300)
     fit = vector_fit(s, rational(s, poles, R), 5)
-    assert np.max(pole_errors(fit.poles, poles)) < 1e-8
+    # round-off: observed 6.5e-15 (poles) and 8.3e-14 of the peak (evaluation on the axis)
+    assert np.max(pole_errors(fit.poles, poles)) < 5e-14
     on_axis = 1j * np.linspace(0.1, 10.0, 301)
     ref = rational(on_axis, poles, R)
-    assert np.max(np.abs(fit.evaluate(on_axis) - ref)) < 1e-10 * np.max(np.abs(ref))
+    assert np.max(np.abs(fit.evaluate(on_axis) - ref)) < 1e-12 * np.max(np.abs(ref))
 
 
 # ------------------------------------------------------------------------------------------
@@ -231,10 +238,11 @@ def test_full_weights_path_matches_separable_path():
     c = 1.0 / np.max(np.abs(F), axis=0)
     a = vector_fit(s, F, 8, 0, weights=w, entry_weights=c, tol=1.0)
     b = vector_fit(s, F, 8, 0, weights=w[:, None, None] * c[None], tol=1.0)
-    # same weighted problem through the batched per-entry QR: equal to LS round-off
-    assert np.max(pole_errors(b.poles, a.poles)) < 1e-9
-    assert a.relative_error == pytest.approx(b.relative_error, rel=1e-9)
-    assert np.max(np.abs(a.evaluate(s) - b.evaluate(s))) < 1e-9 * np.max(np.abs(F))
+    # same weighted problem through the batched per-entry QR: equal to LS round-off, observed
+    # 1.6e-14 (poles), 5.2e-16 (error), 7.5e-15 of the peak (evaluation)
+    assert np.max(pole_errors(b.poles, a.poles)) < 2e-13
+    assert a.relative_error == pytest.approx(b.relative_error, rel=5e-15)
+    assert np.max(np.abs(a.evaluate(s) - b.evaluate(s))) < 1e-13 * np.max(np.abs(F))
 
 
 def test_entry_weights_balance_small_entries():
@@ -302,9 +310,9 @@ def test_starting_poles_cover_the_band():
     assert p0.size == 7 and np.sum(p0.imag == 0) == 1
     up = p0[p0.imag > 0]
     assert up.imag.min() > 0 and up.imag.max() < 100
-    assert np.allclose(up.real, -0.01 * up.imag)
+    assert np.allclose(up.real, -0.01 * up.imag, rtol=1e-15, atol=0)  # observed 0
     p_log = starting_poles(1j * np.geomspace(1, 1e4, 50), 6, spacing="log")
-    assert p_log[p_log.imag > 0].imag == pytest.approx([1, 100, 1e4])
+    assert p_log[p_log.imag > 0].imag == pytest.approx([1, 100, 1e4], rel=1e-14)  # observed 0
 
 
 # ------------------------------------------------------------------------------------------
@@ -381,4 +389,4 @@ def test_far_unstable_poles_warn():
     with warnings.catch_warnings():
         warnings.simplefilter("error", FitWarning)
         exact = vector_fit(s, F, poles.size, polynomial_order=2)
-    assert exact.relative_error < 1e-10
+    assert exact.relative_error < 5e-14  # observed 3.9e-15
