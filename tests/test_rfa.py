@@ -57,30 +57,33 @@ def test_roger_recovers_its_form_to_round_off():
     H = lag_form(OMEGA, A, L)
     fit = roger_fit(OMEGA, H, BETA, 2, time_scale=TAU)
     assert isinstance(fit, RogerResult) and isinstance(fit, RationalModel)
-    # linear LS on exact data: coefficients to round-off (condition of the lag basis ~1e3)
-    assert np.max(np.abs(fit.coefficients - A)) < 1e-10
-    assert np.max(np.abs(fit.lag_coefficients - L)) < 1e-10
-    assert fit.relative_error < 1e-13
+    # linear LS on exact data: coefficients to round-off (condition of the lag basis ~1e3),
+    # observed 1.9e-15 and 4.0e-15 (coefficients of O(1)), 2.6e-16 (error), 2.3e-16 of the
+    # peak off the axis
+    assert np.max(np.abs(fit.coefficients - A)) < 3e-14
+    assert np.max(np.abs(fit.lag_coefficients - L)) < 3e-14
+    assert fit.relative_error < 3e-15
     s_off = 0.3 + 1j * np.linspace(-5, 50, 37)
     ref = lag_form(s_off / 1j, A, L)  # the reference form at complex omega = s / i
-    assert np.max(np.abs(fit.evaluate(s_off) - ref)) < 1e-12 * np.max(np.abs(ref))
+    assert np.max(np.abs(fit.evaluate(s_off) - ref)) < 3e-15 * np.max(np.abs(ref))
 
 
 def test_roger_pole_residue_form_and_state_space():
     A, L = roger_model(2)
     fit = roger_fit(OMEGA, lag_form(OMEGA, A, L), BETA, 2, time_scale=TAU)
-    assert np.allclose(fit.poles, -BETA / TAU, rtol=1e-15)
+    assert np.allclose(fit.poles, -BETA / TAU, rtol=1e-15, atol=0)  # observed 0
     s = 1j * np.linspace(0.0, 60.0, 97)
     ss = fit.to_state_space()
     # one state per lag and per input for full-rank lag matrices (Roger: n_in * n_lags)
     assert ss.n_states == BETA.size * min(L.shape[1:])
     ref = fit.evaluate(s)
-    assert np.max(np.abs(ss.transfer_s(s) - ref)) < 1e-12 * np.max(np.abs(ref))
-    # generic pole-residue evaluation agrees with Roger's own form
+    # round-off: observed 2.6e-16 of the peak; 3e-15
+    assert np.max(np.abs(ss.transfer_s(s) - ref)) < 3e-15 * np.max(np.abs(ref))
+    # generic pole-residue evaluation agrees with Roger's own form (observed 3.8e-16)
     from whirlrom.rational.realization import pole_residue_evaluate
 
     pr = pole_residue_evaluate(s, fit.poles, fit.residues, fit.polynomial)
-    assert np.max(np.abs(pr - ref)) < 1e-12 * np.max(np.abs(ref))
+    assert np.max(np.abs(pr - ref)) < 5e-15 * np.max(np.abs(ref))
 
 
 def test_roger_match_steady_pins_A0():
@@ -101,10 +104,11 @@ def test_minimum_state_recovers_its_form_from_roger_start():
     H = lag_form(OMEGA, A, lag)
     fit = minimum_state_fit(OMEGA, H, BETA, 2, time_scale=TAU)
     assert isinstance(fit, MinimumStateResult)
-    assert fit.relative_error < 1e-12
+    # round-off: observed 5.5e-16 (error), 7.1e-15 (D E) and 2.6e-15 (A), entries of O(1)
+    assert fit.relative_error < 5e-15
     # D E products (not D, E separately: the scale of each lag is free) and A terms
-    assert np.max(np.abs(np.einsum("il,lj->lij", fit.D, fit.E) - lag)) < 1e-10
-    assert np.max(np.abs(fit.coefficients - A)) < 1e-10
+    assert np.max(np.abs(np.einsum("il,lj->lij", fit.D, fit.E) - lag)) < 7e-14
+    assert np.max(np.abs(fit.coefficients - A)) < 3e-14
 
 
 def test_minimum_state_alternation_converges_from_pattern_start():
@@ -116,13 +120,14 @@ def test_minimum_state_alternation_converges_from_pattern_start():
     assert fit.converged
     J = fit.J_history
     assert np.all(np.diff(J) <= 1e-12 * J[0])  # alternating LS never increases J
-    assert J[-1] < 1e-24 * J[0]
-    assert fit.relative_error < 1e-10
+    # converged to round-off: observed J ratio 7.2e-29 and error 1.0e-15
+    assert J[-1] < 1e-27 * J[0]
+    assert fit.relative_error < 1e-14
     s = 1j * np.linspace(0.0, 60.0, 50)
     ss = fit.to_state_space()
     assert ss.n_states == BETA.size  # minimum state: one state per lag
     ref = lag_form(s / 1j, A, lag)
-    assert np.max(np.abs(ss.transfer_s(s) - ref)) < 1e-9 * np.max(np.abs(ref))
+    assert np.max(np.abs(ss.transfer_s(s) - ref)) < 2e-14 * np.max(np.abs(ref))  # observed 1.9e-15
 
 
 # ------------------------------------------------------------------------------------------
@@ -138,9 +143,10 @@ def test_roger_error_decreases_with_lags():
     err = [roger_fit(K, Q, lags).relative_error for lags in NESTED_LAGS]
     # nested lag sets: the LS optimum cannot get worse; it must get strictly better here
     assert all(b < a for a, b in zip(err, err[1:], strict=False))
-    # Jones's two lags (0.0455, 0.3) are known to approximate C(k) to about 1e-2
+    # Jones's two lags (0.0455, 0.3) are known to approximate C(k) to about 1e-2 (observed
+    # 2.4e-3 on this matrix); the eight lags reach 9.1e-6 (bound 5e-5)
     assert err[1] < 1e-2
-    assert err[-1] < 1e-4
+    assert err[-1] < 5e-5
 
 
 def test_minimum_state_error_decreases_with_lags():
