@@ -43,12 +43,13 @@ def test_realize_is_minimal_and_exact():
     assert np.isrealobj(ss.A) and np.isrealobj(ss.B) and np.isrealobj(ss.C)
     s = np.concatenate([1j * np.linspace(0.0, 10.0, 101), 0.5 + 1j * np.linspace(-3, 3, 13)])
     ref = pole_residue_sum(s, poles, residues, poly)
-    # batched LU of (sI - A) vs the partial-fraction sum: round-off only
-    assert np.max(np.abs(ss.transfer_s(s) - ref)) < 1e-12 * np.max(np.abs(ref))
-    # eigenvalues of A are the poles, each repeated by the rank of its residue
+    # batched LU of (sI - A) vs the partial-fraction sum: round-off only, observed 1.2e-14
+    assert np.max(np.abs(ss.transfer_s(s) - ref)) < 1e-13 * np.max(np.abs(ref))
+    # eigenvalues of A are the poles, each repeated by the rank of its residue (block
+    # diagonal: observed 8.9e-16)
     expected = np.repeat(poles, [1, 2, 1, 1, 3, 3])
     lam = np.sort_complex(np.linalg.eigvals(ss.A))
-    assert np.max(np.abs(lam - np.sort_complex(expected))) < 1e-10
+    assert np.max(np.abs(lam - np.sort_complex(expected))) < 1e-14
 
 
 def test_realize_pole_order_and_padding():
@@ -59,7 +60,7 @@ def test_realize_pole_order_and_padding():
     assert np.all(ss.D[1:] == 0)
     s = 1j * np.linspace(0.1, 5.0, 17)
     ref = pole_residue_sum(s, poles, residues, poly[:1])
-    assert np.max(np.abs(ss.transfer_s(s) - ref)) < 1e-12 * np.max(np.abs(ref))
+    assert np.max(np.abs(ss.transfer_s(s) - ref)) < 5e-15 * np.max(np.abs(ref))  # observed 4.4e-16
 
 
 def test_rank_tol_truncates_small_singular_values():
@@ -86,7 +87,8 @@ def test_vector_fit_to_hub_state_space():
     omega = np.linspace(0.05, 12.0, 211)
     H_ss = hub.transfer(omega)
     H_fit = fit.evaluate(1j * omega)
-    assert np.max(np.abs(H_ss - H_fit)) < 1e-10 * np.max(np.abs(H_fit))
+    # round-off (and the truncated null directions): observed 2.9e-14; 3e-13
+    assert np.max(np.abs(H_ss - H_fit)) < 3e-13 * np.max(np.abs(H_fit))
     assert hub.inputs == ("y", "z", "theta") and hub.outputs == ("Fy", "Fz", "My")
 
 
