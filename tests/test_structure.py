@@ -59,19 +59,21 @@ def test_gyroscopic_matrix_from_angular_momentum():
     dHdt = jp * om * (spin_axis(t + h) - spin_axis(t - h)) / (2 * h)
     qdot = (q(t + h) - q(t - h)) / (2 * h)
     # pylon: I q'' + G q' + K q = rotor moment = -dH/dt (about y, z)
-    # tolerance: O(h^2) differencing and O(q^2) finite-rotation terms, relative to |G q'|
-    assert p.G(om) @ qdot == pytest.approx(dHdt[1:], rel=1e-6, abs=1e-12)
+    # O(h^2) differencing, its round-off and O(q^2) finite-rotation terms: observed 1.0e-8
+    # relative to |G q'|; 1e-7
+    assert p.G(om) @ qdot == pytest.approx(dHdt[1:], rel=1e-7, abs=1e-12)
     # skew: no energy from the gyroscopic term
     assert p.G(om) == pytest.approx(-p.G(om).T, abs=0)
 
 
 def test_from_frequencies_gives_uncoupled_frequencies_and_damping():
     p = Pylon2DOF.from_frequencies(0.8, 40.0, 35.0, 4.0, 5.0, damping_ratio=0.02, polar_inertia=1.5)
-    assert p.natural_frequencies() == pytest.approx([2 * math.pi * 4.0, 2 * math.pi * 5.0], rel=1e-14)
+    # round-off: observed 1.1e-16
+    assert p.natural_frequencies() == pytest.approx([2 * math.pi * 4.0, 2 * math.pi * 5.0], rel=2e-15)
     # SDOF pitch: I s^2 + c s + K = 0 -> zeta = c / (2 sqrt(K I))
     for c, k, i in ((p.damping_pitch, p.stiffness_pitch, 40.0), (p.damping_yaw, p.stiffness_yaw, 35.0)):
         lam = np.roots([i, c, k])
-        assert -lam[0].real / abs(lam[0]) == pytest.approx(0.02, rel=1e-12)
+        assert -lam[0].real / abs(lam[0]) == pytest.approx(0.02, rel=1e-14)  # observed 1.2e-15
     assert p.polar_inertia == 1.5
 
 
@@ -84,7 +86,7 @@ def test_reference_pylon_matches_design_table():
     assert p.polar_inertia == 2.0
     pm = reference.pylon("rigid-mass")
     assert pm.polar_inertia == 0.0
-    assert pm.inertia_pitch == pytest.approx(40.0 - (4.8 * 0.64 + 0.99), rel=1e-12)
+    assert pm.inertia_pitch == pytest.approx(40.0 - (4.8 * 0.64 + 0.99), rel=1e-15)  # observed 0
 
 
 @pytest.mark.parametrize("name, value, exc", [
@@ -183,6 +185,7 @@ def test_equivalent_viscous_damping_gives_g_over_two_in_every_mode():
                   [-np.linalg.solve(M, K), -np.linalg.solve(M, Deq)]])
     lam = np.linalg.eigvals(A)
     zeta = -lam.real / np.abs(lam)
-    # the modes of M, K diagonalise D_eq exactly, so zeta = g/2 to round-off
-    assert zeta == pytest.approx(np.full(2 * n, g / 2), abs=1e-12)
-    assert Deq == pytest.approx(Deq.T, abs=1e-12 * np.abs(Deq).max())
+    # the modes of M, K diagonalise D_eq exactly, so zeta = g/2 to round-off (observed 5.9e-16
+    # and an asymmetry of 6.7e-17 of the largest entry)
+    assert zeta == pytest.approx(np.full(2 * n, g / 2), abs=5e-15)
+    assert Deq == pytest.approx(Deq.T, abs=1e-15 * np.abs(Deq).max())
