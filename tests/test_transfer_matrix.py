@@ -65,7 +65,7 @@ def test_basic_properties():
     tm = make_tm(n=11, f_max=10.0)
     assert tm.shape == (11, 6, 6) and tm.n_freq == 11
     assert tm.outputs == HUB_LOADS and tm.inputs == HUB_DOFS
-    np.testing.assert_allclose(tm.f_hz, np.linspace(0.0, 10.0, 11), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(tm.f_hz, np.linspace(0.0, 10.0, 11), rtol=0, atol=1e-14)  # observed 0
     assert tm.band == (0.0, TAU * 10.0)
     # units straight from DESIGN.md: forces in N, moments in N m, translations m, rotations rad
     assert tm.unit("My", "theta") == "N m/rad"
@@ -193,12 +193,13 @@ def test_from_model_matches_closed_form():
     tm = TransferMatrix.from_model(model, w, operating_point=operating_point())
     s = 1j * w[:, None, None]
     expected = (c @ b0)[None] / (s + a) + d0[None] + s * d1[None]
-    # same arithmetic up to operation order: round-off level
-    np.testing.assert_allclose(tm.H, expected, rtol=1e-12, atol=1e-12)
+    # same arithmetic up to operation order: round-off level (observed 2.8e-17 absolute on
+    # entries up to ~10)
+    np.testing.assert_allclose(tm.H, expected, rtol=1e-14, atol=1e-15)
     assert tm.provenance["method"] == "HubStateSpace.transfer"
     sub = TransferMatrix.from_model(model.select(inputs=("theta",), outputs=("My", "Fz")), w)
     assert sub.outputs == ("My", "Fz") and sub.inputs == ("theta",)
-    np.testing.assert_allclose(sub.H[:, :, 0], expected[:, [4, 2], 4], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(sub.H[:, :, 0], expected[:, [4, 2], 4], rtol=1e-14, atol=1e-15)
 
 
 def test_from_function_checks_shape():
@@ -253,7 +254,8 @@ def test_label_slicing_errors():
 def test_at_reproduces_samples():
     tm = make_tm(n=101)
     # at the knots the spline equals the data; only the polynomial evaluation round-off remains
-    np.testing.assert_allclose(tm.at(tm.omega), tm.H, rtol=1e-13, atol=1e-13 * np.abs(tm.H).max())
+    # (observed 6.5e-18 of the largest value; 1e-16)
+    np.testing.assert_allclose(tm.at(tm.omega), tm.H, rtol=0, atol=1e-16 * np.abs(tm.H).max())
 
 
 def test_at_reproduces_cubics_exactly_on_uneven_grid():
@@ -269,10 +271,11 @@ def test_at_reproduces_cubics_exactly_on_uneven_grid():
     tm = TransferMatrix(w, cubic(w), outputs=("Fy", "Fz"), inputs=("y", "z", "theta"))
     wq = np.linspace(w[0], w[-1], 333)
     scale = np.abs(cubic(wq)).max()
-    # round-off of the spline solve on a 40-point grid: well below 1e-12 of the values
-    np.testing.assert_allclose(tm.at(wq), cubic(wq), rtol=0, atol=1e-12 * scale)
+    # round-off of the spline solve on a 40-point grid: observed 3.4e-16 of the values inside,
+    # 5.0e-15 when extrapolating; 5e-15 and 5e-14
+    np.testing.assert_allclose(tm.at(wq), cubic(wq), rtol=0, atol=5e-15 * scale)
     wx = np.array([w[0] - 0.5, w[-1] + 0.5])
-    np.testing.assert_allclose(tm.at(wx, extrapolate=True), cubic(wx), rtol=0, atol=1e-11 * scale)
+    np.testing.assert_allclose(tm.at(wx, extrapolate=True), cubic(wx), rtol=0, atol=5e-14 * scale)
 
 
 def test_at_accuracy_on_rational_function():
@@ -339,12 +342,12 @@ def test_relative_error_of_known_perturbation():
     # max_k |delta H| / max_k |H| = |delta| for a constant factor. Rounding H (1 + delta)
     # costs ~eps |H| before the subtraction, i.e. ~eps in the metric's own (relative) units,
     # hence the absolute tolerance of a few eps next to the round-off rtol.
-    np.testing.assert_allclose(err.relative, np.abs(delta), rtol=1e-12, atol=4 * np.finfo(float).eps)
+    np.testing.assert_allclose(err.relative, np.abs(delta), rtol=1e-14, atol=4 * np.finfo(float).eps)
     np.testing.assert_allclose(err.scale, np.abs(ref.H).max(axis=0), rtol=0)
     i, j = np.unravel_index(np.argmax(np.abs(delta)), delta.shape)
     assert err.worst_entry == (HUB_LOADS[i], HUB_DOFS[j])
-    assert err.max() == pytest.approx(np.abs(delta).max(), rel=1e-12, abs=4 * np.finfo(float).eps)
-    assert err.entry("My", "theta") == pytest.approx(abs(delta[4, 4]), rel=1e-12, abs=4 * np.finfo(float).eps)
+    assert err.max() == pytest.approx(np.abs(delta).max(), rel=1e-14, abs=4 * np.finfo(float).eps)
+    assert err.entry("My", "theta") == pytest.approx(abs(delta[4, 4]), rel=1e-14, abs=4 * np.finfo(float).eps)
     assert "Fx" in err.table() and "max=" in repr(err)
 
 
@@ -354,7 +357,7 @@ def test_relative_error_matches_labels_not_positions():
     mine = TransferMatrix(mine.omega, mine.H * 1.01, outputs=mine.outputs, inputs=mine.inputs)
     err = mine.relative_error(ref)  # reference has all 36 entries in another order
     assert err.outputs == ("Mz", "Fy") and err.inputs == ("psi", "y")
-    np.testing.assert_allclose(err.relative, 0.01, rtol=1e-12)
+    np.testing.assert_allclose(err.relative, 0.01, rtol=5e-14)  # observed 4.9e-15
     with pytest.raises(ValueError, match=r"other: reference lacks label\(s\) \['Fx', 'Fz'"):
         ref.relative_error(mine)
 
@@ -370,7 +373,7 @@ def test_relative_error_on_different_grids():
     err = exact.relative_error(ref)
     bound = math.sqrt(2.0) * 5.0 / 384.0 * h**4 * fourth_derivative_bound(np.linspace(0, TAU * 90, 100000))
     assert np.all(err.absolute <= bound)
-    assert err.max() < 1e-5  # the 1101-point reference grid is far finer than rung 3 needs
+    assert err.max() < 1e-6  # observed 2.2e-7: the 1101-point grid is far finer than the spectra need
     with pytest.raises(ValueError, match="other: cannot interpolate the reference"):
         make_tm(n=11, f_max=100.0).relative_error(ref)
     # explicit common grid inside both bands
