@@ -96,12 +96,12 @@ def test_plotted_values_match_closed_form():
     for col, (i, j) in enumerate([(5, 5), (1, 2)]):
         h = closed_form(f, GAIN)[:, i, j]
         x, y = finite(fig.axes[col].get_lines()[0])
-        np.testing.assert_allclose(x, f, rtol=1e-14)
-        # |H| from the closed form; the samples were taken from it, so round-off only
-        np.testing.assert_allclose(y, np.abs(h), rtol=1e-12)
+        np.testing.assert_allclose(x, f, rtol=2e-15)  # observed 1.6e-16
+        # |H| from the closed form; the samples were taken from it, so round-off only (observed 0)
+        np.testing.assert_allclose(y, np.abs(h), rtol=1e-15)
         x, y = finite(fig.axes[2 + col].get_lines()[0])  # NaN cuts at phase wraps dropped
         expect = np.degrees(np.angle(closed_form(x, GAIN)[:, i, j]))
-        np.testing.assert_allclose(y, expect, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(y, expect, rtol=0, atol=1e-12)  # degrees; observed 0
         assert np.all((y >= -180.0) & (y <= 180.0))
 
 
@@ -118,7 +118,7 @@ def test_wrapped_phase_is_cut_at_jumps_and_unwrap_is_continuous():
     f = np.linspace(0.0, 90.0, 721)
     expect = np.degrees(np.unwrap(np.angle(closed_form(f, GAIN)[:, 1, 4])))
     _, y = finite(fig.axes[1].get_lines()[0])
-    np.testing.assert_allclose(y, expect, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(y, expect, rtol=0, atol=1e-12)  # degrees; observed 0
 
 
 def test_db_log_and_radian_scales():
@@ -127,7 +127,7 @@ def test_db_log_and_radian_scales():
     h = closed_form(f, GAIN)[:, 4, 4]
     fig = plot_spectra(tm, entries=[("My", "theta")], magnitude="db", phase_unit="rad")
     _, y = finite(fig.axes[0].get_lines()[0])
-    np.testing.assert_allclose(y, 20.0 * np.log10(np.abs(h)), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(y, 20.0 * np.log10(np.abs(h)), rtol=0, atol=1e-12)  # dB; observed 0
     assert "dB re 1 N m/rad" in fig.axes[0].get_ylabel()
     assert "[rad]" in fig.axes[1].get_ylabel()
     _, y = finite(fig.axes[1].get_lines()[0])
