@@ -58,12 +58,11 @@ def test_slightly_noisy_recovery(method, seed):
     """White noise of standard deviation 1e-3 (modal amplitudes at t = 0 are 0.4 to 2; the
     growing mode reaches ~60 at the end). Cramer-Rao scale for the weakest-resolved mode
     (9 Hz, amplitude ~1, effective record 1/(zeta w dt) ~ 60 samples): std(w) ~ sqrt(24)
-    sigma / (A N_eff^1.5 dt) ~ 1e-3 rad/s, i.e. ~2e-5 relative in frequency and in zeta. The
-    tolerances (1e-3 relative, 1e-3 absolute) leave a factor of ~50 for the suboptimality of
-    the subspace methods. (With noise scaled to the peak of the growing mode instead, the
-    9 Hz mode's SNR drops 60-fold and the error rises to ~1e-3 as this estimate predicts.)
+    sigma / (A N_eff^1.5 dt) ~ 1e-3 rad/s, i.e. ~2e-5 relative in frequency and in zeta.
     Observed: 2.1e-5 relative in frequency and 1.5e-5 absolute in zeta, at the Cramer-Rao
-    scale; the tolerances (1e-4 both) are 5x and 7x that."""
+    scale (the subspace methods are near-optimal here); the tolerances (1e-4 both) are 5x and
+    7x that. (With noise scaled to the peak of the growing mode instead, the 9 Hz mode's SNR
+    drops 60-fold and the error rises to ~1e-3 as this estimate predicts.)"""
     y, lam, _ = _record(noise=1e-3, seed=seed)
     r = method(y, DT, order=6)
     assert r.frequency_hz == pytest.approx(F_HZ * np.sqrt(1 - ZETA**2), rel=1e-4)
