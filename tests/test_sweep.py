@@ -11,9 +11,12 @@ import pytest
 import whirlrom
 from whirlrom import reference as ref
 from whirlrom.coupling import CoupledSystem
+from whirlrom.identification.houbolt_reed import houbolt_reed
 from whirlrom.model import PropellerModel
+from whirlrom.model.coupled import CoupledPropellerModel
+from whirlrom.solvers.floquet import floquet_analysis
 from whirlrom.structure.rigid_rotor import with_rigid_rotor
-from whirlrom.studies.sweep import SweepContext, flutter_sweep, solve_point
+from whirlrom.studies.sweep import SweepContext, flutter_sweep
 from whirlrom.warnings import WhirlromWarning
 
 
@@ -73,8 +76,8 @@ def test_exact_and_floquet_flutter_points_agree_rigid_wagner():
     assert abs(cs.critical_mode().damping_ratio[0]) < 1e-9
     # and Floquet's backward-whirl exponent at that speed is the exact eigenvalue: observed
     # 2.3e-15 relative; 2e-14 = 9x
-    fl = solve_point(ctx, "floquet", pe.rotor_speed)
-    lam_f = fl.eigenvalues[list(fl.labels).index("backward whirl")]
+    fl = floquet_analysis(CoupledPropellerModel(case.structure, ctx.model), op)
+    lam_f = fl.exponents[list(fl.labels).index("backward whirl")]
     lam_e = cs.critical_mode().eigenvalues[0]
     assert abs(lam_f - lam_e) < 2e-14 * abs(lam_e), (lam_f, lam_e)
 
@@ -91,12 +94,10 @@ def test_houbolt_reed_flutter_equals_quasi_steady_model():
     # the same iterates); the eigenvalues at one speed are the sharp comparison
     assert hr.rotor_speed == pytest.approx(exact.rotor_speed, rel=2e-8)
     assert hr.frequency_hz == pytest.approx(exact.frequency_hz, rel=2e-8)
+    op = case.operating_point(exact.rotor_speed)
     lam = [
-        c.eigenvalues[list(c.labels).index("backward whirl")]
-        for c in (
-            solve_point(ctx, "houbolt_reed", exact.rotor_speed, {"theodorsen": False}),
-            solve_point(ctx, "exact", exact.rotor_speed),
-        )
+        CoupledSystem(case.structure, hub, op).structural_modes().by_label("backward whirl").eigenvalues[0]
+        for hub in (houbolt_reed(case.propeller, op, theodorsen=False), ctx.model.linearize(op))
     ]
     # closed form vs symbolic Jacobians: observed 6.4e-16 relative; 1e-14 = 16x (round-off)
     assert abs(lam[0] - lam[1]) < 1e-14 * abs(lam[1]), lam
