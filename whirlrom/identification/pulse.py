@@ -56,10 +56,13 @@ in 0..90 Hz, rtol 1e-10, atol 1e-10 A):
   cancel in the hub sum to about 1e-10 N) takes over: 2e-5 at 1e-7 m (flap, Fz/y).
 
 The default amplitude is therefore 1e-6 rad for rotations and 1e-6 R (tip radius) for
-translations: about 1e-4 worst-entry error (7.5e-5 rigid, 1.3e-4 flap). ``symmetric=True``
-runs +A and -A and keeps half the difference; the even-order terms cancel and the error
-drops to about 6e-7 at the default amplitude on both reference blades (twice the
-simulations).
+translations: about 1e-4 worst-entry error with a one-sided pulse (7.6e-5 rigid, 1.3e-4
+flap). ``symmetric=True`` (the default) runs +A and -A and keeps half the difference; the
+even-order terms cancel and, with the default tolerances (rtol 1e-9, atol 1e-10 A,
+``decay_tol`` 1e-5), the error drops to 9.6e-7 (rigid) and 3.0e-6 (flap) at the default
+amplitude (twice the simulations). What is left is set by the integration and record
+tolerances, not by the amplitude (rigid: 1.4e-6 at 1e-5, 5.7e-6 with atol 1e-9 A, 3.4e-6
+with ``decay_tol`` 1e-4).
 """
 
 from __future__ import annotations
