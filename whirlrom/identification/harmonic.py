@@ -12,8 +12,10 @@ rule projects out every harmonic ``k omega`` with ``k = 0, 2, 3, ..., samples_pe
 exactly, so the static offset and the nonlinear harmonics of the response drop out (unlike a
 pulse, where the even-order terms land in the band); combination frequencies with the
 N/rev periodicity of the nonlinear terms leak only by their amplitude over the number of
-samples. What remains is the transient left at ``settle_time`` (``settle_tol``) and the
-integration error. A second projection over the first and the last
+samples. That leakage dominates what remains (proportional to the amplitude, falling with
+``n_periods``: on the reference rigid blades 6.7e-6 of each entry's largest magnitude at the
+default 1e-6 and 4 periods, 1.7e-6 with 8 periods), before the transient left at
+``settle_time`` (``settle_tol``) and the integration error. A second projection over the first and the last
 half of the periods checks that the response is periodic (settled).
 
 ``omega = 0`` is handled as a static test: the offset ``A (1 - exp(-(t / tau)^2))`` is ramped
