@@ -74,7 +74,7 @@ def test_no_aero_whirl_frequencies_closed_form(om, zero_model):
     assert len(ms) == 2
     # eigenvalues of a 4x4 real matrix: round-off, observed 1.1e-15 relative (omega) and
     # 1.6e-16 (damping ratio); 1e-14 and 2e-15
-    assert np.sort(ms.omega) == pytest.approx([wb, wf], rel=1e-14)
+    assert np.sort(ms.omega) == pytest.approx([wb, wf], rel=1e-14, abs=0)
     assert ms.damping_ratio == pytest.approx([0.0, 0.0], abs=2e-15)
     if om > 0:
         assert ms.labels[int(np.argmin(ms.omega))] == "backward whirl"
@@ -146,7 +146,7 @@ def test_hub_point_mass_equals_structural_added_mass():
     cs = CoupledSystem(p, static_model(np.zeros((4, 4)), D2=D2), reference.operating_point(om))
     wb, wf = whirl_closed_form(p.polar_inertia, om, p.inertia_pitch + m * 0.8**2, p.stiffness_pitch)
     # round-off: observed 3.8e-16; 5e-15
-    assert np.sort(cs.structural_modes().omega) == pytest.approx([wb, wf], rel=5e-15)
+    assert np.sort(cs.structural_modes().omega) == pytest.approx([wb, wf], rel=5e-15, abs=0)
 
 
 @pytest.mark.parametrize("om", [20.0, 60.0, 140.0])
@@ -266,7 +266,7 @@ def test_hysteretic_damping_treatment():
     ms = cs.structural_modes()
     # round-off: observed 8.3e-17, 1.4e-15 and 6.0e-17
     assert ms.damping_ratio == pytest.approx([0.03, 0.03], abs=1e-15)
-    assert np.sort(np.abs(ms.eigenvalues)) == pytest.approx(wr, rel=2e-14)
+    assert np.sort(np.abs(ms.eigenvalues)) == pytest.approx(wr, rel=2e-14, abs=0)
     with pytest.warns(AssumptionWarning, match="ignored"):
         cs2 = CoupledSystem(s, None, op, hysteretic="ignore")
     assert cs2.structural_modes().damping_ratio == pytest.approx([0, 0], abs=1e-15)
@@ -302,11 +302,11 @@ def test_blade_inertia_in_propeller_equals_inertia_in_structure(propeller_models
     ma, mb = a.structural_modes(), b.structural_modes()
     assert ma.labels == mb.labels == ("backward whirl", "forward whirl")
     # two eigenproblems of 52 states, round-off: observed 5.0e-15; 5e-14 = 10x
-    assert ma.eigenvalues == pytest.approx(mb.eigenvalues, rel=5e-14)
+    assert ma.eigenvalues == pytest.approx(mb.eigenvalues, rel=5e-14, abs=0)
     if rho == 0.0:
         wb, wf = whirl_closed_form(jb, om, 40.0, reference.PYLON_STIFFNESS)
         # observed 3.0e-15; 3e-14
-        assert ma.omega == pytest.approx([wb, wf], rel=3e-14)
+        assert ma.omega == pytest.approx([wb, wf], rel=3e-14, abs=0)
 
 
 def test_operating_point_mismatch_warns(propeller_models):
