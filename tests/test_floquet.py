@@ -109,4 +109,4 @@ def test_nonlinear_coupled_free_decay_damping(rotor_speed, stable):
     # observed |dlambda| / |lambda| 4.5e-10 (70 rad/s) and 1.1e-9 (130 rad/s); 5e-9 = 4.6x
     assert abs(res.poles[j] - lam_ref) < 5e-9 * abs(lam_ref)
     # observed 4.0e-8 and 4.1e-8 relative (zeta 0.0044 and -0.0156); 2e-7 = 5x
-    assert res.damping_ratio[j] == pytest.approx(zeta_ref, rel=2e-7)
+    assert res.damping_ratio[j] == pytest.approx(zeta_ref, rel=2e-7, abs=0)
