@@ -292,25 +292,25 @@ def test_coefficients_reproduce_matrices(ref):
     for name, row, ref_force in (("Cy", "Fy", q * S), ("Cz", "Fz", q * S),
                                  ("Cm", "My", q * S * Dia), ("Cn", "Mz", q * S * Dia)):
         i = HUB_LOADS.index(row)
-        assert hr.K[i, ith] == pytest.approx(ref_force * getattr(c, f"{name}_theta"), rel=2e-15)
-        assert hr.K[i, ips] == pytest.approx(ref_force * getattr(c, f"{name}_psi"), rel=2e-15)
-        assert hr.D[i, ith] == pytest.approx(ref_force * rate * getattr(c, f"{name}_q"), rel=2e-15)
-        assert hr.D[i, ips] == pytest.approx(ref_force * rate * getattr(c, f"{name}_r"), rel=2e-15)
-        assert hr.D[i, iy] == pytest.approx(ref_force / V * getattr(c, f"{name}_v"), rel=2e-15)
-        assert hr.D[i, iz] == pytest.approx(ref_force / V * getattr(c, f"{name}_w"), rel=2e-15)
+        assert hr.K[i, ith] == pytest.approx(ref_force * getattr(c, f"{name}_theta"), rel=2e-15, abs=0)
+        assert hr.K[i, ips] == pytest.approx(ref_force * getattr(c, f"{name}_psi"), rel=2e-15, abs=0)
+        assert hr.D[i, ith] == pytest.approx(ref_force * rate * getattr(c, f"{name}_q"), rel=2e-15, abs=0)
+        assert hr.D[i, ips] == pytest.approx(ref_force * rate * getattr(c, f"{name}_r"), rel=2e-15, abs=0)
+        assert hr.D[i, iy] == pytest.approx(ref_force / V * getattr(c, f"{name}_v"), rel=2e-15, abs=0)
+        assert hr.D[i, iz] == pytest.approx(ref_force / V * getattr(c, f"{name}_w"), rel=2e-15, abs=0)
     # a hub velocity is an equivalent angle: y'/V acts like psi = -y'/V, z'/V like theta
     for name in ("Cy", "Cz", "Cm", "Cn"):
-        assert getattr(c, f"{name}_v") == pytest.approx(-getattr(c, f"{name}_psi"), rel=2e-15)
-        assert getattr(c, f"{name}_w") == pytest.approx(getattr(c, f"{name}_theta"), rel=2e-15)
+        assert getattr(c, f"{name}_v") == pytest.approx(-getattr(c, f"{name}_psi"), rel=2e-15, abs=0)
+        assert getattr(c, f"{name}_w") == pytest.approx(getattr(c, f"{name}_theta"), rel=2e-15, abs=0)
     # axisymmetry relations (any right-handed axes)
-    assert c.Cz_theta == pytest.approx(-c.Cy_psi, rel=1e-15)
-    assert c.Cy_theta == pytest.approx(c.Cz_psi, rel=1e-15)
-    assert c.Cm_theta == pytest.approx(c.Cn_psi, rel=1e-15)
-    assert c.Cn_theta == pytest.approx(-c.Cm_psi, rel=1e-15)
-    assert c.Cz_q == pytest.approx(-c.Cy_r, rel=1e-15)
-    assert c.Cy_q == pytest.approx(c.Cz_r, rel=1e-15)
-    assert c.Cm_q == pytest.approx(c.Cn_r, rel=1e-15)
-    assert c.Cn_q == pytest.approx(-c.Cm_r, rel=1e-15)
+    assert c.Cz_theta == pytest.approx(-c.Cy_psi, rel=1e-15, abs=0)
+    assert c.Cy_theta == pytest.approx(c.Cz_psi, rel=1e-15, abs=0)
+    assert c.Cm_theta == pytest.approx(c.Cn_psi, rel=1e-15, abs=0)
+    assert c.Cn_theta == pytest.approx(-c.Cm_psi, rel=1e-15, abs=0)
+    assert c.Cz_q == pytest.approx(-c.Cy_r, rel=1e-15, abs=0)
+    assert c.Cy_q == pytest.approx(c.Cz_r, rel=1e-15, abs=0)
+    assert c.Cm_q == pytest.approx(c.Cn_r, rel=1e-15, abs=0)
+    assert c.Cn_q == pytest.approx(-c.Cm_r, rel=1e-15, abs=0)
 
 
 def test_rodden_rose_roundtrip_and_sign_mapping(ref):
@@ -326,8 +326,8 @@ def test_rodden_rose_roundtrip_and_sign_mapping(ref):
     c2 = rodden_rose_coefficients(hr.K, hr.D, signs=flip, **kw)
     c = hr.coefficients
     assert c2.Cz_theta == -c.Cz_theta and c2.Cy_theta == c.Cy_theta and c2.Cn_psi == c.Cn_psi
-    assert c2.Cz_theta == pytest.approx(-c2.Cy_psi, rel=1e-15)
-    assert c2.Cn_theta == pytest.approx(-c2.Cm_psi, rel=1e-15)
+    assert c2.Cz_theta == pytest.approx(-c2.Cy_psi, rel=1e-15, abs=0)
+    assert c2.Cn_theta == pytest.approx(-c2.Cm_psi, rel=1e-15, abs=0)
     K2, D2 = matrices_from_rodden_rose(c2, signs=flip, **kw)
     # observed 0 (sign flips are exact)
     np.testing.assert_allclose(K2, K, rtol=1e-15, atol=0)
@@ -401,7 +401,7 @@ def test_reference_coefficients_magnitude_against_closed_form(ref):
         # the integrals (observed 6.0e-3 and 1.9e-6), so the corrected prediction must agree to
         # 1e-5 (the 1 % bound on the uncorrected sums is the physical claim)
         assert c[name] == pytest.approx(val, rel=1e-2), name
-        assert c[name] == pytest.approx(predicted[name], rel=1e-5), name
+        assert c[name] == pytest.approx(predicted[name], rel=1e-5, abs=0), name
 
 
 # ----------------------------------------------------------------------------------------
