@@ -161,7 +161,7 @@ def test_gaussian_pulse_spectrum_equals_closed_form():
     assert err < 1e-12 * abs(closed[0])
     ratio = abs(np.exp(-((2 * math.pi * p.f_max_hz * tau) ** 2) / 2))
     # observed 5.2e-16 (round-off of the width formula); 5e-15 = 10x
-    assert ratio == pytest.approx(p.band_ratio, rel=5e-15)
+    assert ratio == pytest.approx(p.band_ratio, rel=5e-15, abs=0)
 
 
 def test_rotation_relation_holds_for_exact_spectra():
