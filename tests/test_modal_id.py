@@ -44,10 +44,10 @@ def test_noise_free_recovery(method):
     # noise-free data, round-off amplified by the Hankel SVD: observed 3.4e-14 (poles),
     # 3.2e-14 (frequencies), 9.4e-15 (damping ratios), 1.6e-12 (amplitudes), 7.8e-13 rad
     # (phases), 2.6e-13 of the peak (reconstruction); about 10x each
-    assert r.poles == pytest.approx(lam, rel=3e-13)
-    assert r.frequency_hz == pytest.approx(np.abs(lam.imag) / (2 * np.pi), rel=3e-13)
+    assert r.poles == pytest.approx(lam, rel=3e-13, abs=0)
+    assert r.frequency_hz == pytest.approx(np.abs(lam.imag) / (2 * np.pi), rel=3e-13, abs=0)
     assert r.damping_ratio == pytest.approx(ZETA, abs=1e-13)
-    assert r.amplitudes == pytest.approx(2 * np.abs(R), rel=1e-11)
+    assert r.amplitudes == pytest.approx(2 * np.abs(R), rel=1e-11, abs=0)
     assert r.phases == pytest.approx(np.angle(R), abs=5e-12)
     assert r.reconstruct(N) == pytest.approx(y, abs=3e-12 * np.abs(y).max())
 
@@ -65,7 +65,7 @@ def test_slightly_noisy_recovery(method, seed):
     drops 60-fold and the error rises to ~1e-3 as this estimate predicts.)"""
     y, lam, _ = _record(noise=1e-3, seed=seed)
     r = method(y, DT, order=6)
-    assert r.frequency_hz == pytest.approx(F_HZ * np.sqrt(1 - ZETA**2), rel=1e-4)
+    assert r.frequency_hz == pytest.approx(F_HZ * np.sqrt(1 - ZETA**2), rel=1e-4, abs=0)
     assert r.damping_ratio == pytest.approx(ZETA, abs=1e-4)
     # the automatic order still finds the three pairs above the noise floor
     assert method(y, DT).order == 6
@@ -74,13 +74,13 @@ def test_slightly_noisy_recovery(method, seed):
 def test_single_channel_and_complex_record():
     y, lam, _ = _record()
     r = matrix_pencil(y[:, 0], DT)
-    assert r.poles == pytest.approx(lam, rel=5e-14)  # observed 4.9e-15
+    assert r.poles == pytest.approx(lam, rel=5e-14, abs=0)  # observed 4.9e-15
     assert r.amplitudes.shape == (1, 3)
     # a complex record keeps every pole (no pairing)
     t = np.arange(400) * DT
     z = np.exp(lam[0] * t) + 0.5 * np.exp(lam[2] * t)
     rc = era(z, DT)
-    assert rc.poles.size == 2 and rc.poles == pytest.approx(lam[[0, 2]], rel=5e-14)  # obs. 3.4e-15
+    assert rc.poles.size == 2 and rc.poles == pytest.approx(lam[[0, 2]], rel=5e-14, abs=0)  # obs. 3.4e-15
 
 
 def test_order_selection():
@@ -147,5 +147,5 @@ def test_damping_of_a_simulated_coupled_free_decay():
     for lam in ms.eigenvalues:
         i = int(np.argmin(np.abs(osc - lam)))
         # noise-free record, expm round-off amplified by the pencil: observed 5.9e-15; 5e-14
-        assert osc[i] == pytest.approx(lam, rel=5e-14)
+        assert osc[i] == pytest.approx(lam, rel=5e-14, abs=0)
     assert (ms.damping_ratio < 0).any() and (ms.damping_ratio > 0).any()
