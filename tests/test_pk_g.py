@@ -199,10 +199,10 @@ def test_flutter_point_of_lag_model_agrees_with_state_space(table, tol, tol_freq
     om_pk = _flutter_speed(lambda om: -pk_root(om).real)
     om_g = _flutter_speed(lambda om: -g_root(om).real)
     w_ss = zeta_exact(om_ss).omega[0]
-    assert om_pk == pytest.approx(om_ss, rel=tol)
-    assert om_g == pytest.approx(om_ss, rel=tol)
-    assert pk_root(om_pk).imag == pytest.approx(w_ss, rel=tol_freq)
-    assert g_root(om_g).imag == pytest.approx(w_ss, rel=tol_freq)
+    assert om_pk == pytest.approx(om_ss, rel=tol, abs=0)
+    assert om_g == pytest.approx(om_ss, rel=tol, abs=0)
+    assert pk_root(om_pk).imag == pytest.approx(w_ss, rel=tol_freq, abs=0)
+    assert g_root(om_g).imag == pytest.approx(w_ss, rel=tol_freq, abs=0)
     # away from flutter both are approximations; the g-method's first-order expansion is
     # closer than pk's. Observed at om = 120 rad/s (zeta ~ -0.2): pk |dp|/|p| = 1.02e-2,
     # g 1.04e-3 (properties of the methods, not tolerances: bounds at 2x and 1/5 of pk's)
@@ -226,12 +226,12 @@ def test_zero_aerodynamics_whirl_closed_form(om):
     pk = pk_solve(p, zero, op)
     # round-off of a 4x4 eigenproblem (pk is exact without aerodynamics): observed 4.0e-16;
     # 5e-15 = 12x
-    assert np.sort(pk.omega) == pytest.approx(closed, rel=5e-15)
+    assert np.sort(pk.omega) == pytest.approx(closed, rel=5e-15, abs=0)
     assert pk.damping_ratio == pytest.approx([0, 0], abs=1e-15)  # observed 3e-48
     cs = CoupledSystem(p, None, op)
-    assert np.sort(cs.structural_modes().omega) == pytest.approx(closed, rel=5e-15)
+    assert np.sort(cs.structural_modes().omega) == pytest.approx(closed, rel=5e-15, abs=0)
     g = g_method(p, zero, op)
-    assert np.sort(g.eigenvalues.imag) == pytest.approx(closed, rel=5e-15)
+    assert np.sort(g.eigenvalues.imag) == pytest.approx(closed, rel=5e-15, abs=0)
     if om > 0:
         assert pk.labels[int(np.argmin(pk.omega))] == "backward whirl"
     else:  # isotropic pylon at rest: a repeated root, one mode per DOF
@@ -254,11 +254,11 @@ def test_hysteretic_damping_in_pk_and_g_closed_forms():
         w = math.sqrt(b * (1 + math.sqrt(1 - gs**2)) / 2)
         j = int(np.argmin(np.abs(pk.omega - w)))
         # observed 2.5e-15 (omega), 1.5e-12 (g: the pk fixed point's convergence), 2.9e-17
-        assert pk.omega[j] == pytest.approx(w, rel=3e-14)
-        assert pk.g[j] == pytest.approx(-2 * gs / (1 + math.sqrt(1 - gs**2)), rel=1e-11)
+        assert pk.omega[j] == pytest.approx(w, rel=3e-14, abs=0)
+        assert pk.g[j] == pytest.approx(-2 * gs / (1 + math.sqrt(1 - gs**2)), rel=1e-11, abs=0)
         s = 1j * np.sqrt(b) * np.sqrt(1 + 1j * gs)
         i = g.nearest(s)
-        assert g.eigenvalues[i] == pytest.approx(s, rel=1e-14)
+        assert g.eigenvalues[i] == pytest.approx(s, rel=1e-14, abs=0)
 
 
 def test_pk_sweep_follows_modes_through_flutter():
@@ -360,5 +360,5 @@ def test_reference_case_flutter_point_pk_g_vs_state_space():
     om_ss = _flutter_speed(lambda om: bw(CoupledSystem(p, lin(om)).structural_modes()), 40, 110)
     om_pk = _flutter_speed(lambda om: bw(pk_solve(p, tm(om))), 40, 110)
     om_g = _flutter_speed(lambda om: bw(g_method(p, tm(om))), 40, 110)
-    assert om_pk == pytest.approx(om_ss, rel=2e-11)
-    assert om_g == pytest.approx(om_ss, rel=2e-11)
+    assert om_pk == pytest.approx(om_ss, rel=2e-11, abs=0)
+    assert om_g == pytest.approx(om_ss, rel=2e-11, abs=0)
