@@ -115,8 +115,8 @@ def test_inertial_loads_of_rigid_blades_equal_closed_form():
     H1 = PropellerModel(p_mass, "wagner").linearize(op).transfer(OMEGA_TEST)
     H0 = PropellerModel(ref.propeller("rigid"), "wagner").linearize(op).transfer(OMEGA_TEST)
     Mb, J, Om = p_mass.blades_mass, p_mass.polar_inertia, op.rotor_speed
-    # the lumped values themselves, from the design table
-    assert Mb == pytest.approx(4.8, rel=2e-15) and J == pytest.approx(1.98, rel=2e-15)  # obs. 1.9e-16
+    # the lumped values themselves, from the design table (round-off: observed 1.9e-16)
+    assert Mb == pytest.approx(4.8, rel=2e-15, abs=0) and J == pytest.approx(1.98, rel=2e-15, abs=0)
     s = 1j * OMEGA_TEST
     expected = np.zeros_like(H1)
     for i in range(3):
@@ -219,7 +219,7 @@ def test_cyclic_flap_resonances_at_flap_frequency_plus_minus_rotor_speed(wagner_
     S_b = np.sum(m * (r - e))
     k = (2 * math.pi * ref.FLAP_FREQUENCY_HZ) ** 2 * I_b
     w_beta = math.sqrt(k / I_b + Om**2 * (1 + e * S_b / I_b))
-    assert prop.hinge_stiffness == pytest.approx(k, rel=1e-15)  # observed 0
+    assert prop.hinge_stiffness == pytest.approx(k, rel=1e-15, abs=0)  # observed 0
     op = ref.operating_point(density=0.1 * ref.DENSITY)
     lin = wagner_flap.linearize(op)
     omega = np.linspace(2 * math.pi * 5, 2 * math.pi * 90, 8001)
@@ -298,8 +298,8 @@ def test_trim_thrust_and_torque_equal_blade_element_sum(rotor_speed, aero):
     T, Q = blade_element_thrust_torque(prop, op)
     assert T > 0 and Q > 0
     # round-off: observed 5.7e-16 (thrust), 3.8e-16 (torque), 5.4e-15 T (in-plane loads)
-    assert tr.thrust == pytest.approx(T, rel=5e-15)
-    assert tr.torque == pytest.approx(Q, rel=5e-15)
+    assert tr.thrust == pytest.approx(T, rel=5e-15, abs=0)
+    assert tr.torque == pytest.approx(Q, rel=5e-15, abs=0)
     assert np.max(np.abs(tr.hub_loads[[1, 2, 4, 5]])) < 5e-14 * T
 
 
@@ -328,7 +328,7 @@ def test_flap_trim_coning_balances_hinge_moment():
 
     beta = brentq(hinge_moment, -0.3, 0.3, xtol=1e-15)
     # observed 0; the trim's Newton tolerance (residual 1e-13, step 1e-15) bounds it
-    assert tr.coning == pytest.approx(beta, rel=1e-13)
+    assert tr.coning == pytest.approx(beta, rel=1e-13, abs=0)
     assert beta > 0
 
 
@@ -361,7 +361,7 @@ def test_parameter_validation_names_the_parameter():
 
 def test_rpm_constructor_and_pickling():
     op = whirlrom.OperatingPoint.from_rpm(100.0, 1380.0)
-    assert op.rotor_speed == pytest.approx(ref.ROTOR_SPEED, rel=1e-15)
+    assert op.rotor_speed == pytest.approx(ref.ROTOR_SPEED, rel=1e-15, abs=0)
     prop = ref.propeller("flap", incidence_deg=5.0)
     assert pickle.loads(pickle.dumps(prop)) == prop
     assert pickle.loads(pickle.dumps(op)) == op
