@@ -210,8 +210,8 @@ def test_flap_rom_poles_include_the_exact_cyclic_flap_poles():
     table = rom.pole_table()
     k = int(np.argmin(np.abs(table.poles - excited[0])))
     # observed 3.0e-6 (frequency) and 9.7e-6 (damping ratio); 5x
-    assert table.frequency_hz[k] == pytest.approx(excited[0].imag / (2 * math.pi), rel=1.5e-5)
-    assert table.damping_ratio[k] == pytest.approx(-excited[0].real / abs(excited[0]), rel=5e-5)
+    assert table.frequency_hz[k] == pytest.approx(excited[0].imag / (2 * math.pi), rel=1.5e-5, abs=0)
+    assert table.damping_ratio[k] == pytest.approx(-excited[0].real / abs(excited[0]), rel=5e-5, abs=0)
     # a single whirl mode: rank-one residue, one state pair
     assert table.n_states[k] == 2
 
@@ -438,7 +438,7 @@ def test_poor_fit_warns_with_the_achieved_error():
     scale = np.abs(tm.H).max(axis=0)
     achieved = _rel_errors(rom.transfer(OMEGA), tm.H, scale).max()
     assert f"{achieved:.3g}" in str(rec[0].message)
-    assert rom.error.max() == pytest.approx(achieved, rel=1e-14)  # observed 0
+    assert rom.error.max() == pytest.approx(achieved, rel=1e-14, abs=0)  # observed 0
     # Roger and minimum state with real lags: poor on whirl-shifted complex poles, and say so
     for method in ("roger", "minimum-state"):
         with pytest.warns(FitWarning, match=method):
@@ -466,7 +466,7 @@ def test_roger_and_minimum_state_roms_are_consistent_models():
         scale = np.abs(tm.H).max(axis=0)
         # observed 4.2e-15; 5e-14
         assert _rel_errors(rom.transfer(OMEGA), tm.H, scale).max() == pytest.approx(
-            rom.error.max(), rel=5e-14)
+            rom.error.max(), rel=5e-14, abs=0)
         assert np.all(rom.poles.real < 0)
 
 
@@ -538,7 +538,7 @@ def test_fit_report_and_accessors():
     assert prov["whirlrom_version"] == whirlrom.__version__
     # the flap blades' inertia appears as D2: -M_b on the in-plane forces (d'Alembert)
     blade_mass = ref.propeller("flap").blades_mass
-    assert rom.D2[1, 0] == pytest.approx(-blade_mass, rel=5e-5)  # observed 9.2e-6
+    assert rom.D2[1, 0] == pytest.approx(-blade_mass, rel=5e-5, abs=0)  # observed 9.2e-6
     with pytest.raises(AttributeError):
         rom.A = rom.A                                           # frozen
     with pytest.raises(ValueError):
