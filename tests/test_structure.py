@@ -69,11 +69,11 @@ def test_gyroscopic_matrix_from_angular_momentum():
 def test_from_frequencies_gives_uncoupled_frequencies_and_damping():
     p = Pylon2DOF.from_frequencies(0.8, 40.0, 35.0, 4.0, 5.0, damping_ratio=0.02, polar_inertia=1.5)
     # round-off: observed 1.1e-16
-    assert p.natural_frequencies() == pytest.approx([2 * math.pi * 4.0, 2 * math.pi * 5.0], rel=2e-15)
+    assert p.natural_frequencies() == pytest.approx([2 * math.pi * 4.0, 2 * math.pi * 5.0], rel=2e-15, abs=0)
     # SDOF pitch: I s^2 + c s + K = 0 -> zeta = c / (2 sqrt(K I))
     for c, k, i in ((p.damping_pitch, p.stiffness_pitch, 40.0), (p.damping_yaw, p.stiffness_yaw, 35.0)):
         lam = np.roots([i, c, k])
-        assert -lam[0].real / abs(lam[0]) == pytest.approx(0.02, rel=1e-14)  # observed 1.2e-15
+        assert -lam[0].real / abs(lam[0]) == pytest.approx(0.02, rel=1e-14, abs=0)  # observed 1.2e-15
     assert p.polar_inertia == 1.5
 
 
@@ -82,11 +82,11 @@ def test_reference_pylon_matches_design_table():
     p = reference.pylon()
     assert p.pivot_distance == 0.8
     assert p.inertia_pitch == p.inertia_yaw == 40.0
-    assert p.stiffness_pitch == pytest.approx(40.0 * (2 * math.pi * 4.0) ** 2, rel=1e-15)
+    assert p.stiffness_pitch == pytest.approx(40.0 * (2 * math.pi * 4.0) ** 2, rel=1e-15, abs=0)
     assert p.polar_inertia == 2.0
     pm = reference.pylon("rigid-mass")
     assert pm.polar_inertia == 0.0
-    assert pm.inertia_pitch == pytest.approx(40.0 - (4.8 * 0.64 + 0.99), rel=1e-15)  # observed 0
+    assert pm.inertia_pitch == pytest.approx(40.0 - (4.8 * 0.64 + 0.99), rel=1e-15, abs=0)  # observed 0
 
 
 @pytest.mark.parametrize("name, value, exc", [
