@@ -94,13 +94,13 @@ def test_sweep_rigid_script(tmp_path):
     assert onset.mode == "backward whirl"
     # the script's onset is the zero of the exact damping (independent root find, no sweep)
     speed, f_hz = exact_onset("rigid")
-    assert onset.rotor_speed == pytest.approx(speed, rel=EXACT_ROOT_RTOL)
-    assert onset.frequency_hz == pytest.approx(f_hz, rel=EXACT_ROOT_RTOL)
+    assert onset.rotor_speed == pytest.approx(speed, rel=EXACT_ROOT_RTOL, abs=0)
+    assert onset.frequency_hz == pytest.approx(f_hz, rel=EXACT_ROOT_RTOL, abs=0)
     # and the Houbolt-Reed onset that of the closed-form derivatives (observed 4.1e-11)
     hr = res["sweeps"]["houbolt_reed"].onset
     speed, f_hz = houbolt_reed_onset_rigid()
-    assert hr.rotor_speed == pytest.approx(speed, rel=EXACT_ROOT_RTOL)
-    assert hr.frequency_hz == pytest.approx(f_hz, rel=EXACT_ROOT_RTOL)
+    assert hr.rotor_speed == pytest.approx(speed, rel=EXACT_ROOT_RTOL, abs=0)
+    assert hr.frequency_hz == pytest.approx(f_hz, rel=EXACT_ROOT_RTOL, abs=0)
 
 
 @pytest.mark.slow
@@ -109,10 +109,10 @@ def test_sweep_flap_script(tmp_path):
     assert res["figure"].exists() and not res["errors"]
     a, b = res["sweeps"]["exact"].onset, res["sweeps"]["cfrf"].onset
     speed, f_hz = exact_onset("flap")
-    assert a.rotor_speed == pytest.approx(speed, rel=EXACT_ROOT_RTOL)
-    assert a.frequency_hz == pytest.approx(f_hz, rel=EXACT_ROOT_RTOL)
+    assert a.rotor_speed == pytest.approx(speed, rel=EXACT_ROOT_RTOL, abs=0)
+    assert a.frequency_hz == pytest.approx(f_hz, rel=EXACT_ROOT_RTOL, abs=0)
     # cfrf on the identified spectra: observed 1.1e-5 (rotor speed); 5e-5 = 4.5x
-    assert b.rotor_speed == pytest.approx(speed, rel=5e-5)
+    assert b.rotor_speed == pytest.approx(speed, rel=5e-5, abs=0)
 
 
 # Cross-method agreement of the quick demo's flutter points with its exact method (rotor speed,
@@ -178,8 +178,8 @@ def test_demo_quick(tmp_path):
         assert set(methods) == {"rom", "pk", "g", "cfrf", "exact", "floquet", "houbolt_reed"}
         exact = methods["exact"]
         speed, f_hz = exact_onset(blade)
-        assert exact["rotor_speed_rad_s"] == pytest.approx(speed, rel=EXACT_ROOT_RTOL), blade
-        assert exact["frequency_hz"] == pytest.approx(f_hz, rel=EXACT_ROOT_RTOL), blade
+        assert exact["rotor_speed_rad_s"] == pytest.approx(speed, rel=EXACT_ROOT_RTOL, abs=0), blade
+        assert exact["frequency_hz"] == pytest.approx(f_hz, rel=EXACT_ROOT_RTOL, abs=0), blade
         for m, (tol_speed, tol_freq) in DEMO_AGREEMENT[blade].items():
             assert methods[m]["rotor_speed_rad_s"] == pytest.approx(speed, rel=tol_speed), (blade, m)
             assert methods[m]["frequency_hz"] == pytest.approx(f_hz, rel=tol_freq), (blade, m)
@@ -201,14 +201,14 @@ def test_demo_quick(tmp_path):
     assert new.keys() == stored.keys(), set(new) ^ set(stored)
     for path, value in stored.items():
         if isinstance(value, float):
-            assert new[path] == pytest.approx(value, rel=_stored_copy_tolerance(path)), path
+            assert new[path] == pytest.approx(value, rel=_stored_copy_tolerance(path), abs=0), path
         else:  # ROM state counts, mode names
             assert new[path] == value, path
     for name in ("spectra_rigid.png", "spectra_flap.png", "sweep_rigid.png", "sweep_flap.png", "summary.txt"):
         assert (tmp_path / name).exists()
     # the saved sweep is the same result
     sw = whirlrom.FlutterSweep.load(tmp_path / "sweep_rigid_exact.h5")
-    assert sw.onset.rotor_speed == pytest.approx(exact_rigid(summary), rel=1e-12)
+    assert sw.onset.rotor_speed == pytest.approx(exact_rigid(summary), rel=1e-12, abs=0)
 
 
 def exact_rigid(summary):
