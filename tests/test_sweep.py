@@ -24,7 +24,7 @@ def test_reference_case_is_a_plain_value():
     case = ref.case("flap")
     assert pickle.loads(pickle.dumps(case)) == case
     op = case.operating_point(ref.ROTOR_SPEED)
-    assert op.airspeed == pytest.approx(ref.AIRSPEED, rel=1e-14)
+    assert op.airspeed == pytest.approx(ref.AIRSPEED, rel=1e-14, abs=0)
     assert case.rotor_speeds[0] > 0 and case.rotor_speeds[-1] == pytest.approx(1.2 * ref.ROTOR_SPEED)
     assert case.dofs_to_identify == "in-plane"
     with pytest.raises(ValueError, match="rotor_speeds"):
@@ -65,9 +65,9 @@ def test_exact_and_floquet_flutter_points_agree_rigid_wagner():
     # difference by 2e-8 (the acceptance limit 0.1 % is the ceiling). Observed 5.9e-16 and
     # 1.2e-14 only because both root finds take the same iterates; the sharp comparison is the
     # eigenvalue at the same speed below.
-    assert pf.rotor_speed == pytest.approx(pe.rotor_speed, rel=2e-8)
-    assert pf.frequency_hz == pytest.approx(pe.frequency_hz, rel=2e-8)
-    assert pe.airspeed == pytest.approx(ref.ADVANCE_RATIO * pe.rotor_speed * ref.TIP_RADIUS, rel=1e-14)
+    assert pf.rotor_speed == pytest.approx(pe.rotor_speed, rel=2e-8, abs=0)
+    assert pf.frequency_hz == pytest.approx(pe.frequency_hz, rel=2e-8, abs=0)
+    assert pe.airspeed == pytest.approx(ref.ADVANCE_RATIO * pe.rotor_speed * ref.TIP_RADIUS, rel=1e-14, abs=0)
     # the flutter point is a zero of the exact damping (not read off the grid): observed
     # 1.9e-11; the root-finding tolerance (1e-8 Omega, d zeta / d Omega ~ 3e-4 s) bounds it
     # by 3e-10, so 1e-9
@@ -92,8 +92,8 @@ def test_houbolt_reed_flutter_equals_quasi_steady_model():
     assert exact.mode == hr.mode == "backward whirl"
     # both root-found to rtol 1e-8: 2e-8 bounds the difference (observed 1.8e-14 and 1.6e-15,
     # the same iterates); the eigenvalues at one speed are the sharp comparison
-    assert hr.rotor_speed == pytest.approx(exact.rotor_speed, rel=2e-8)
-    assert hr.frequency_hz == pytest.approx(exact.frequency_hz, rel=2e-8)
+    assert hr.rotor_speed == pytest.approx(exact.rotor_speed, rel=2e-8, abs=0)
+    assert hr.frequency_hz == pytest.approx(exact.frequency_hz, rel=2e-8, abs=0)
     op = case.operating_point(exact.rotor_speed)
     lam = [
         CoupledSystem(case.structure, hub, op).structural_modes().by_label("backward whirl").eigenvalues[0]
@@ -110,8 +110,8 @@ def test_rigid_blades_with_mass_equal_massless_blades_on_structure_with_their_in
     prop_mass = ref.propeller("rigid-mass")
     reduced = ref.pylon("rigid-mass")
     full = with_rigid_rotor(reduced, prop_mass)
-    assert full.inertia_pitch == pytest.approx(ref.PYLON_INERTIA, rel=1e-12)
-    assert full.polar_inertia == pytest.approx(1.98, rel=1e-12)
+    assert full.inertia_pitch == pytest.approx(ref.PYLON_INERTIA, rel=1e-12, abs=0)
+    assert full.polar_inertia == pytest.approx(1.98, rel=1e-12, abs=0)
     for om in (50.0, 150.0):
         op = ref.operating_point(om)
         e1 = CoupledSystem(reduced, PropellerModel(prop_mass, "wagner").linearize(op), op).eigenvalues
@@ -242,7 +242,7 @@ def test_flap_modes_found_by_cfrf_and_rom(axial):
         found = dict(zip(got.labels, got.frequency_hz, strict=False))
         for mode in ("regressive flap", "progressive flap"):
             assert mode in found, (method, got.labels)
-            assert found[mode] == pytest.approx(freqs[mode], rel=tolerance[method]), (method, mode)
+            assert found[mode] == pytest.approx(freqs[mode], rel=tolerance[method], abs=0), (method, mode)
         if axial:
             assert "collective flap" in found, (method, got.labels)
             # observed 2.4e-6 (cfrf) and 8.0e-8 (rom)
