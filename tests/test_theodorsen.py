@@ -64,8 +64,8 @@ def test_limits():
     # 2e-7 and 1e-16 relative here, round-off 5e-10 and 1e-7
     k = 1e-8
     small = k * math.hypot(math.pi / 2, math.log(k / 2) + np.euler_gamma)
-    assert abs(theodorsen(k) - 1.0) == pytest.approx(small, rel=1e-6)
-    assert abs(theodorsen(1e8) - 0.5) == pytest.approx(1 / 8e8, rel=1e-6)
+    assert abs(theodorsen(k) - 1.0) == pytest.approx(small, rel=1e-6, abs=0)
+    assert abs(theodorsen(1e8) - 0.5) == pytest.approx(1 / 8e8, rel=1e-6, abs=0)
 
 
 def test_against_modified_bessel_formula():
@@ -137,7 +137,7 @@ def test_wagner_jones_values():
     # ~ 1.4e-7, observed 1.4e-7; 1e-6)
     h = 1e-6
     slope = (wagner_jones(h) - wagner_jones(0.0)) / h
-    assert slope == pytest.approx(JONES_A1 * JONES_B1 + JONES_A2 * JONES_B2, rel=1e-6)
+    assert slope == pytest.approx(JONES_A1 * JONES_B1 + JONES_A2 * JONES_B2, rel=1e-6, abs=0)
 
 
 @pytest.mark.parametrize("func", [theodorsen, jones_lift_deficiency])
