@@ -21,9 +21,9 @@ def test_mac_definition_and_invariance():
         for j in range(4):
             a, b = A[:, i], B[:, j]
             ref = abs(np.vdot(a, b)) ** 2 / (np.vdot(a, a).real * np.vdot(b, b).real)
-            assert M[i, j] == pytest.approx(ref, rel=3e-15)  # round-off, observed 3.2e-16
+            assert M[i, j] == pytest.approx(ref, rel=3e-15, abs=0)  # round-off, observed 3.2e-16
     # invariant to complex scaling, 1 on itself, 0 for orthogonal vectors
-    assert mac(A[:, 0], (2 - 3j) * A[:, 0])[0, 0] == pytest.approx(1.0, rel=4e-15)  # obs. 4.4e-16
+    assert mac(A[:, 0], (2 - 3j) * A[:, 0])[0, 0] == pytest.approx(1.0, rel=4e-15, abs=0)  # obs. 4.4e-16
     assert mac(np.array([1.0, 0]), np.array([0, 1.0]))[0, 0] == 0.0
     assert mac(np.zeros(3), np.ones(3))[0, 0] == 0.0
     with pytest.raises(ValueError, match="same number of rows"):
@@ -61,7 +61,8 @@ def test_track_modes_through_scrambled_crossings():
     assert tr.eigenvalues.shape == (41, 3)
     assert np.array_equal(tr.eigenvalues, lam)  # exactly the same physical mode per column
     for k in range(41):
-        assert mac(tr.eigenvectors[k], shapes).diagonal() == pytest.approx(1.0, rel=5e-15)  # obs. 6.7e-16
+        # round-off: observed 6.7e-16
+        assert mac(tr.eigenvectors[k], shapes).diagonal() == pytest.approx(1.0, rel=5e-15, abs=0)
     # the example really needs tracking: sorting by frequency would swap modes
     srt = np.sort(lam.imag, axis=1)
     assert not np.allclose(srt, lam.imag)
