@@ -127,7 +127,7 @@ def test_gustavsen_semlyen_18_poles_scalar():
     assert np.max(pole_errors(fit.poles, poles)) < 1e-12
     order = linear_sum_assignment(np.abs(fit.poles[None, :] - poles[:, None]))[1]
     assert np.max(np.abs(fit.residues[order, 0, 0] - res) / np.abs(res)) < 2e-11
-    assert fit.polynomial[:, 0, 0] == pytest.approx([GS_D, GS_E], rel=2e-11)
+    assert fit.polynomial[:, 0, 0] == pytest.approx([GS_D, GS_E], rel=2e-11, abs=0)
     f_mid = 2j * np.pi * np.linspace(1.0, 1e5, 777)
     ref = rational(f_mid, poles, res[:, None, None], [np.full((1, 1), GS_D), np.full((1, 1), GS_E)])
     assert np.max(np.abs(fit.evaluate(f_mid) - ref)) < 2e-12 * np.max(np.abs(ref))
@@ -241,7 +241,7 @@ def test_full_weights_path_matches_separable_path():
     # same weighted problem through the batched per-entry QR: equal to LS round-off, observed
     # 1.6e-14 (poles), 5.2e-16 (error), 7.5e-15 of the peak (evaluation)
     assert np.max(pole_errors(b.poles, a.poles)) < 2e-13
-    assert a.relative_error == pytest.approx(b.relative_error, rel=5e-15)
+    assert a.relative_error == pytest.approx(b.relative_error, rel=5e-15, abs=0)
     assert np.max(np.abs(a.evaluate(s) - b.evaluate(s))) < 1e-13 * np.max(np.abs(F))
 
 
@@ -312,7 +312,7 @@ def test_starting_poles_cover_the_band():
     assert up.imag.min() > 0 and up.imag.max() < 100
     assert np.allclose(up.real, -0.01 * up.imag, rtol=1e-15, atol=0)  # observed 0
     p_log = starting_poles(1j * np.geomspace(1, 1e4, 50), 6, spacing="log")
-    assert p_log[p_log.imag > 0].imag == pytest.approx([1, 100, 1e4], rel=1e-14)  # observed 0
+    assert p_log[p_log.imag > 0].imag == pytest.approx([1, 100, 1e4], rel=1e-14, abs=0)  # observed 0
 
 
 # ------------------------------------------------------------------------------------------
