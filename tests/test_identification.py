@@ -1,15 +1,15 @@
 """Transfer-matrix identification against independent paths.
 
-Rungs of DESIGN.md section 5: pulse-identified spectra (nonlinear CVODES runs, ratio of
-Laplace transforms) against the exact linearised spectra ``lin.transfer`` (MBC Jacobians,
+Rungs of ``docs/verification.md#the-ladder``: pulse-identified spectra (nonlinear CVODES runs,
+ratio of Laplace transforms) against the exact linearised spectra ``lin.transfer`` (MBC Jacobians,
 no simulation); harmonic (stepped-sine) samples against both; mirrored columns against
 directly perturbed ones; closed-form transforms for the DFT and the pulse spectrum.
 
-Error metric (DESIGN.md rung 3): per entry, ``max_k |H_id - H_exact|`` over that entry's
-largest exact magnitude in the band. Entries that vanish by axial symmetry (the collective
-loads Fx, Mx under cyclic hub motion y, z, theta, psi and the cyclic loads under collective
-motion x, phi: the multi-blade collective and cyclic coordinates decouple for N >= 3) have
-no magnitude of their own; they are compared against the largest exact entry of the same
+Error metric (``docs/verification.md#accuracy-measure``): per entry, ``max_k |H_id - H_exact|``
+over that entry's largest exact magnitude in the band. Entries that vanish by axial symmetry
+(the collective loads Fx, Mx under cyclic hub motion y, z, theta, psi and the cyclic loads
+under collective motion x, phi: the multi-blade collective and cyclic coordinates decouple for
+N >= 3) have no magnitude of their own; they are compared against the largest exact entry of the same
 kind (force or moment) in their column, after checking that they do vanish in the exact H.
 """
 
@@ -144,7 +144,8 @@ def test_laplace_samples_equal_geometric_series():
 
 def test_gaussian_pulse_spectrum_equals_closed_form():
     # U(i w) of exp(-(t - t0)^2 / (2 tau^2)) is tau sqrt(2 pi) exp(-w^2 tau^2 / 2 - i w t0);
-    # the width rule puts |U(f_max)| at band_ratio |U(0)| (METHODS.md section 5).
+    # the width rule puts |U(f_max)| at band_ratio |U(0)|
+    # (docs/identification.md#pulse-identification).
     import casadi as ca
 
     p = Pulse()
@@ -410,7 +411,7 @@ def test_exponential_window_samples_h_at_a_plus_i_omega(op):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", StabilityWarning)
         lin = model.linearize(op)
-    assert lin.poles.real.max() > 0
+    assert lin.poles().real.max() > 0
     tm = _clean_identify(model, op, Pulse(exponential_window=a, symmetric=True))
     assert tm.provenance["exponential_window"] == a
     cols = [HUB_DOFS.index(d) for d in IN_PLANE]

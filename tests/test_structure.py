@@ -1,4 +1,5 @@
-"""Structures: the 2-DOF pylon (DESIGN.md section 2) and general modal models."""
+"""Structures: the 2-DOF pylon (``docs/conventions.md#pylon-model-and-gyroscopic-sign``) and general
+modal models."""
 
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ def _pylon(**kw):
 
 
 def test_pylon_hub_kinematics_follow_design_convention():
-    # DESIGN.md section 2: y = a psi, z = -a theta, hub rotations equal pylon rotations
+    # docs/conventions.md#pylon-model-and-gyroscopic-sign: y = a psi, z = -a theta, hub rotations
+    # equal pylon rotations
     p = _pylon()
     a = p.pivot_distance
     theta, psi = 0.013, -0.021
@@ -78,7 +80,7 @@ def test_from_frequencies_gives_uncoupled_frequencies_and_damping():
 
 
 def test_reference_pylon_matches_design_table():
-    # DESIGN.md section 3: a = 0.8 m, I = 40 kg m^2, K = 40 (2 pi 4)^2, J_p = 2 kg m^2
+    # docs/conventions.md#reference-case: a = 0.8 m, I = 40 kg m^2, K = 40 (2 pi 4)^2, J_p = 2 kg m^2
     p = reference.pylon()
     assert p.pivot_distance == 0.8
     assert p.inertia_pitch == p.inertia_yaw == 40.0

@@ -11,12 +11,22 @@ import pytest
 import whirlrom
 from whirlrom import reference as ref
 from whirlrom.coupling import CoupledSystem
+from whirlrom.coupling.nonlinear import CoupledPropellerModel
 from whirlrom.identification.houbolt_reed import houbolt_reed
 from whirlrom.model import PropellerModel
-from whirlrom.model.coupled import CoupledPropellerModel
+from whirlrom.modes import Modes
 from whirlrom.solvers.floquet import floquet_analysis
 from whirlrom.structure.rigid_rotor import with_rigid_rotor
-from whirlrom.studies.sweep import SweepContext, flutter_sweep
+from whirlrom.studies.sweep import (
+    METHODS,
+    SweepContext,
+    flutter_sweep,
+    get_method,
+    register_method,
+    registered_methods,
+    solve_point,
+    unregister_method,
+)
 from whirlrom.warnings import WhirlromWarning
 
 
@@ -29,13 +39,14 @@ def test_reference_case_is_a_plain_value():
     assert case.dofs_to_identify == "in-plane"
     with pytest.raises(ValueError, match="rotor_speeds"):
         case.replace(rotor_speeds=(10.0, 5.0))
-    with pytest.raises(ValueError, match="method"):
+    with pytest.raises(ValueError, match=r"registered sweep methods \('rom', 'pk'.*'k-method'"):
         flutter_sweep(case, "k-method")
 
 
 @pytest.mark.parametrize("method", ["exact", "houbolt_reed"])
 def test_no_aerodynamics_whirl_frequencies_equal_gyroscopic_closed_form(method):
-    """density 0: w = +/- J Omega / (2 I) + sqrt((J Omega / (2 I))^2 + K / I) (DESIGN.md 5.6)."""
+    """density 0: w = +/- J Omega / (2 I) + sqrt((J Omega / (2 I))^2 + K / I)
+    (``docs/verification.md#the-ladder``, rung 6)."""
     case = ref.case("rigid", density=0.0)
     speeds = np.linspace(0.05, 1.2, 9) * ref.ROTOR_SPEED
     res = flutter_sweep(case, method, rotor_speeds=speeds)
@@ -50,7 +61,7 @@ def test_no_aerodynamics_whirl_frequencies_equal_gyroscopic_closed_form(method):
     np.testing.assert_allclose(w_fw, forward, rtol=3e-14)
     # observed 4.6e-15; 5e-14 = 11x
     assert np.allclose(res.damping_ratio, 0.0, rtol=0, atol=5e-14)
-    assert res.flutter_points == []
+    assert res.flutter_points == ()
 
 
 def test_exact_and_floquet_flutter_points_agree_rigid_wagner():
@@ -77,7 +88,7 @@ def test_exact_and_floquet_flutter_points_agree_rigid_wagner():
     # and Floquet's backward-whirl exponent at that speed is the exact eigenvalue: observed
     # 2.3e-15 relative; 2e-14 = 9x
     fl = floquet_analysis(CoupledPropellerModel(case.structure, ctx.model), op)
-    lam_f = fl.exponents[list(fl.labels).index("backward whirl")]
+    lam_f = fl.eigenvalues[list(fl.labels).index("backward whirl")]
     lam_e = cs.critical_mode().eigenvalues[0]
     assert abs(lam_f - lam_e) < 2e-14 * abs(lam_e), (lam_f, lam_e)
 
@@ -155,27 +166,87 @@ def test_failing_point_is_reported_and_sweep_kept(monkeypatch):
     assert np.all(np.isfinite(others))
 
 
+def test_registry_lists_the_built_in_methods_with_their_properties():
+    assert registered_methods()[: len(METHODS)] == METHODS
+    spectra = {m for m in METHODS if get_method(m).uses_spectra}
+    assert spectra == {"rom", "pk", "g", "cfrf"}
+    assert {m: get_method(m).flutter_rtol for m in METHODS} == {
+        "rom": 1e-6, "pk": 1e-6, "g": 1e-6, "cfrf": 1e-6, "exact": 1e-8, "floquet": 1e-8,
+        "houbolt_reed": 1e-8}
+    with pytest.raises(ValueError, match="registered already"):
+        register_method("exact", get_method("exact").solve)
+    with pytest.raises(TypeError, match="callable"):
+        register_method("broken", 3.0)
+    with pytest.raises(ValueError, match="built-in"):
+        unregister_method("pk")
+
+
+def test_user_method_reusing_exact_gives_the_exact_flutter_point():
+    """A user method registered by name: the exact path restricted to the structural modes
+    (so it tracks fewer modes) finds the same flutter point as 'exact', by the same root find."""
+    calls = []
+
+    def structural_exact(ctx, rotor_speed, options):
+        calls.append(rotor_speed)
+        return get_method("exact").solve(ctx, rotor_speed, options).structural()
+
+    register_method("exact-structural", structural_exact, description="test method")
+    try:
+        assert "exact-structural" in registered_methods()
+        case = ref.case("rigid", n_speeds=6)
+        ctx = SweepContext(case)
+        mine = flutter_sweep(case, "exact-structural", context=ctx)
+        exact = flutter_sweep(case, "exact", context=ctx)
+        assert mine.method == "exact-structural" and set(mine.labels) == {"backward whirl", "forward whirl"}
+        assert len(calls) > len(case.rotor_speeds)  # the grid, then the root find
+        assert mine.onset.rotor_speed == exact.onset.rotor_speed
+        assert mine.onset.frequency_hz == exact.onset.frequency_hz
+        assert ctx.timings["exact-structural"] > 0
+        register_method("not-modes", lambda ctx, om, opts: (1.0,))
+        with pytest.raises(TypeError, match="expected whirlrom.modes.Modes"):
+            solve_point(ctx, "not-modes", 100.0)
+    finally:
+        for name in ("exact-structural", "not-modes"):
+            if name in registered_methods():
+                unregister_method(name)
+    assert "exact-structural" not in registered_methods()
+
+
+def test_solve_point_returns_the_oscillatory_modes():
+    case = ref.case("flap")
+    ctx = SweepContext(case)
+    ms = solve_point(ctx, "exact", 120.0)
+    assert isinstance(ms, Modes) and np.all(ms.eigenvalues.imag > 0)
+    # the flap names come from the linearised propeller's mode namer, not from the sweep
+    assert {"regressive flap", "progressive flap", "collective flap"} <= set(ms.labels)
+
+
 def test_top_level_names():
-    for name in ("Pylon2DOF", "ModalStructure", "CoupledSystem", "flutter_sweep"):
+    for name in ("Pylon2DOF", "ModalStructure", "CoupledSystem", "flutter_sweep", "Modes",
+                 "HubStateSpace", "register_method"):
         assert hasattr(whirlrom, name)
     assert hasattr(ref, "case")
 
 
 # --------------------------------------------------------------------- identification-based methods
 # pk, g and cfrf are root-found to rtol 1e-9 here (default 1e-6) so that the comparison sees the
-# methods' error on the identified spectra rather than the root finder's tolerance
+# methods' error on the identified spectra (~4e-8 on the flutter speed) rather than the root
+# finder's tolerance
 _TIGHT_ROOT = {"pk": 1e-9, "g": 1e-9, "cfrf": 1e-9}
 
 
 @pytest.fixture(scope="module")
 def rigid_sweeps():
-    """All methods on one shared context (the identified spectra are reused across methods)."""
+    """All methods on one shared context (the identified spectra at the grid speeds are reused
+    across methods); the flutter points of pk, g and cfrf are root finds of their own
+    (reuse_identified=False), not narrowed with the speeds other methods identified, and
+    converged to rtol 1e-9."""
     case = ref.case("rigid", n_speeds=6)
     ctx = SweepContext(case)
-    return {
-        m: flutter_sweep(case, m, context=ctx, flutter_rtol=_TIGHT_ROOT.get(m))
-        for m in ("exact", "floquet", "rom", "pk", "g", "cfrf")
-    }
+    out = {m: flutter_sweep(case, m, context=ctx) for m in ("exact", "floquet", "rom")}
+    out.update({m: flutter_sweep(case, m, context=ctx, reuse_identified=False, flutter_rtol=rtol)
+                for m, rtol in _TIGHT_ROOT.items()})
+    return out
 
 
 @pytest.mark.slow
@@ -187,15 +258,18 @@ def test_rigid_wagner_flutter_points_agree_across_methods(rigid_sweeps):
     ref_pt = rigid_sweeps["exact"].onset
     assert ref_pt.mode == "backward whirl"
     tolerances = {
-        # (rotor speed, frequency). floquet: both root-found to rtol 1e-8 (observed 5.9e-14,
-        # 1.2e-14: the same iterates), so 2e-8 is the root finders' bound
-        "floquet": (2e-8, 2e-8),
+        # (rotor speed, frequency). floquet: both root finds (rtol 1e-8) start from the same grid
+        # and take the same iterates, so their difference is the eigenvalue difference at the
+        # flutter point (3.8e-15) over the damping slope Omega d zeta / d Omega = 0.025, at most
+        # 1.5e-13: observed 5.9e-14 and 1.2e-14
+        "floquet": (3e-13, 5e-14),
         # the ROM's fit error (1.8e-5 on the spectra): observed 3.2e-5 and 5.3e-6
-        "rom": (1e-4, 3e-5),
-        # the identified spectra (error 1e-6): observed 4.1e-8 and 9.0e-9 with rtol 1e-9
-        "pk": (2e-7, 5e-8),
-        "g": (2e-7, 5e-8),
-        "cfrf": (2e-7, 5e-8),
+        "rom": (1e-4, 2e-5),
+        # the identified spectra (error 1e-6), root finds of their own to rtol 1e-9: observed
+        # pk 4.6e-8, 9.8e-9; g 4.4e-8, 9.4e-9; cfrf 4.1e-8, 8.8e-9
+        "pk": (2e-7, 4e-8),
+        "g": (2e-7, 4e-8),
+        "cfrf": (2e-7, 4e-8),
     }
     for method, (tol_speed, tol_freq) in tolerances.items():
         p = rigid_sweeps[method].onset
@@ -203,6 +277,9 @@ def test_rigid_wagner_flutter_points_agree_across_methods(rigid_sweeps):
         assert p.mode == "backward whirl", method
         assert p.rotor_speed == pytest.approx(ref_pt.rotor_speed, rel=tol_speed), method
         assert p.frequency_hz == pytest.approx(ref_pt.frequency_hz, rel=tol_freq), method
+    # independent root finds: the three frequency-domain methods do not share iterates
+    speeds = {rigid_sweeps[m].onset.rotor_speed for m in ("pk", "g", "cfrf")}
+    assert len(speeds) == 3
 
 
 def _structure_with_axial_dof():
@@ -234,9 +311,11 @@ def test_flap_modes_found_by_cfrf_and_rom(axial):
     exact = solve_point(ctx, "exact", om)
     freqs = dict(zip(exact.labels, exact.frequency_hz, strict=False))
     assert {"regressive flap", "progressive flap", "collective flap"} <= set(freqs)
-    # observed: cfrf (pole fit of the coupled FRF) up to 3.4e-5 (progressive flap, axial
-    # structure), rom up to 1.7e-7
-    tolerance = {"cfrf": 1.5e-4, "rom": 1e-6}
+    # observed on the cyclic flap modes: cfrf (pole fit of the coupled FRF) up to 3.4e-5
+    # (progressive flap, axial structure), rom up to 1.7e-7 (regressive flap, axial structure)
+    tolerance = {"cfrf": 1e-4, "rom": 1e-6}
+    # collective flap (axial structure): observed 2.4e-6 (cfrf) and 8.0e-8 (rom)
+    tolerance_collective = {"cfrf": 1e-5, "rom": 4e-7}
     for method in ("cfrf", "rom"):
         got = solve_point(ctx, method, om)
         found = dict(zip(got.labels, got.frequency_hz, strict=False))
@@ -245,9 +324,8 @@ def test_flap_modes_found_by_cfrf_and_rom(axial):
             assert found[mode] == pytest.approx(freqs[mode], rel=tolerance[method], abs=0), (method, mode)
         if axial:
             assert "collective flap" in found, (method, got.labels)
-            # observed 2.4e-6 (cfrf) and 8.0e-8 (rom)
             assert found["collective flap"] == pytest.approx(
-                freqs["collective flap"], rel=tolerance[method]
+                freqs["collective flap"], rel=tolerance_collective[method], abs=0
             ), method
         else:
             assert "collective flap" not in found, (method, got.labels)

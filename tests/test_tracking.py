@@ -62,7 +62,7 @@ def test_track_modes_through_scrambled_crossings():
     assert np.array_equal(tr.eigenvalues, lam)  # exactly the same physical mode per column
     for k in range(41):
         # round-off: observed 6.7e-16
-        assert mac(tr.eigenvectors[k], shapes).diagonal() == pytest.approx(1.0, rel=5e-15, abs=0)
+        assert mac(tr.shapes[k], shapes).diagonal() == pytest.approx(1.0, rel=5e-15, abs=0)
     # the example really needs tracking: sorting by frequency would swap modes
     srt = np.sort(lam.imag, axis=1)
     assert not np.allclose(srt, lam.imag)

@@ -67,7 +67,7 @@ def test_basic_properties():
     assert tm.outputs == HUB_LOADS and tm.inputs == HUB_DOFS
     np.testing.assert_allclose(tm.f_hz, np.linspace(0.0, 10.0, 11), rtol=0, atol=1e-14)  # observed 0
     assert tm.band == (0.0, TAU * 10.0)
-    # units straight from DESIGN.md: forces in N, moments in N m, translations m, rotations rad
+    # units of docs/conventions.md#labels: forces in N, moments in N m, translations m, rotations rad
     assert tm.unit("My", "theta") == "N m/rad"
     assert tm.unit("Fy", "y") == "N/m"
     assert tm.unit("Fz", "psi") == "N/rad"
@@ -220,7 +220,7 @@ def test_from_function_checks_shape():
 def test_label_slicing():
     tm = make_tm(n=7)
     H = analytic(tm.omega)
-    # DESIGN.md order: Fx Fy Fz Mx My Mz / x y z phi theta psi -> My = 4, theta = 4, Fz = 2
+    # docs/conventions.md#labels order: Fx Fy Fz Mx My Mz / x y z phi theta psi -> My = 4, theta = 4, Fz = 2
     np.testing.assert_array_equal(tm["My", "theta"], H[:, 4, 4])
     np.testing.assert_array_equal(tm.entry("Fz", "psi"), H[:, 2, 5])
     sub = tm[("Fy", "Fz"), "theta"]
@@ -253,9 +253,26 @@ def test_label_slicing_errors():
 # ---------------------------------------------------------------------------------------
 def test_at_reproduces_samples():
     tm = make_tm(n=101)
-    # at the knots the spline equals the data; only the polynomial evaluation round-off remains
-    # (observed 6.5e-18 of the largest value; 1e-16)
-    np.testing.assert_allclose(tm.at(tm.omega), tm.H, rtol=0, atol=1e-16 * np.abs(tm.H).max())
+    # at the sample frequencies the interpolant is the data itself (also at the last sample,
+    # where the end cubic alone would leave polynomial-evaluation round-off)
+    np.testing.assert_array_equal(tm.at(tm.omega), tm.H)
+    np.testing.assert_array_equal(tm.at(tm.omega[[7, 0, -1]]), tm.H[[7, 0, -1]])
+
+
+def test_transfer_is_the_frequency_response_protocol():
+    """transfer(omega): the interpolant inside the band (the solvers' protocol), a clear error
+    outside it and for spectra sampled off the imaginary axis."""
+    tm = make_tm(n=101)
+    w = np.array([tm.omega[3], 0.5 * (tm.omega[10] + tm.omega[11]), tm.omega[-1]])
+    np.testing.assert_array_equal(tm.transfer(w), tm.at(w))
+    with pytest.raises(ValueError, match="outside the sampled band"):
+        tm.transfer([tm.omega[-1] * 1.01])
+    with pytest.raises(TypeError, match="real angular frequencies"):
+        tm.transfer([1j])
+    windowed = tm.with_provenance(exponential_window=5.0)
+    assert windowed.abscissa == 5.0
+    with pytest.raises(ValueError, match="exponential window"):
+        windowed.transfer(w)
 
 
 def test_at_reproduces_cubics_exactly_on_uneven_grid():

@@ -1,4 +1,5 @@
-"""Vector fitting against known rational functions (DESIGN.md section 5: known model vs fit)."""
+"""Vector fitting against known rational functions (``docs/verification.md#the-ladder``: known
+model vs fit)."""
 
 from __future__ import annotations
 
@@ -150,7 +151,7 @@ def test_gustavsen_semlyen_two_element_common_poles():
 
 
 # ------------------------------------------------------------------------------------------
-# c. unstable poles are kept unless stable=True (METHODS.md section 1)
+# c. unstable poles are kept unless stable=True (docs/rational.md#vector-fitting)
 # ------------------------------------------------------------------------------------------
 def unstable_2x2(seed=3):
     rng = np.random.default_rng(seed)
@@ -213,7 +214,7 @@ def test_spurious_poles_removed_when_over_ordered():
 
 
 def test_off_axis_samples_recover_unstable_pair():
-    """Exponential window: samples at s = 0.3 + i omega (METHODS.md section 5)."""
+    """Exponential window: samples at s = 0.3 + i omega (``docs/identification.md#exponential-window``)."""
     poles, R = unstable_2x2()
     s = 0.3 + 1j * np.linspace(0.1, 10.0, 300)
     fit = vector_fit(s, rational(s, poles, R), 5)

@@ -14,6 +14,8 @@ import math
 import sys
 from pathlib import Path
 
+from ._threads import blas_confined
+
 __all__ = ["main", "build_parser"]
 
 
@@ -103,6 +105,9 @@ def _fit(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import reference as ref
+    from .aero.strip import AERO_SHORTHANDS
+
     parser = argparse.ArgumentParser(
         prog="whirlrom", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -121,13 +126,13 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument(
         "--blade",
         default="rigid",
-        choices=("rigid", "rigid-mass", "flap"),
+        choices=ref.BLADE_VARIANTS,
         help="reference blade model (without a TOML file)",
     )
     ident.add_argument(
         "--aero",
         default="wagner",
-        choices=("wagner", "quasi-steady"),
+        choices=AERO_SHORTHANDS,
         help="aerodynamics of the reference case (without a TOML file)",
     )
     ident.add_argument("--incidence-deg", type=float, default=0.0, help="reference blade incidence, deg")
@@ -169,7 +174,8 @@ def main(argv=None) -> int:
         level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s"
     )
     try:
-        return args.func(args)
+        with blas_confined:  # the whole command with whirlrom's BLAS limit, restored at the end
+            return args.func(args)
     except (ValueError, TypeError, OSError) as exc:
         print(f"whirlrom {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -6,13 +6,12 @@ from .coupled_system import (
     LOAD_OF_DOF,
     CoupledSystem,
     HubConnection,
-    ModeSet,
     connect_hub,
     resolve_hub_model,
     whirl_ratio,
 )
 
 __all__ = [
-    "CoupledSystem", "ModeSet", "HubConnection", "connect_hub", "resolve_hub_model",
+    "CoupledSystem", "HubConnection", "connect_hub", "resolve_hub_model",
     "LOAD_OF_DOF", "whirl_ratio",
 ]

@@ -62,6 +62,7 @@ import numpy as np
 from .. import _eigen
 from .. import _validation as v
 from .. import io as wio
+from .._threads import blas_confined
 from ..hub_model import HubStateSpace
 from ..labels import DOF_UNITS, HUB_DOFS, HUB_LOADS, LOAD_UNITS, entry_unit
 from ..propeller import OperatingPoint
@@ -73,7 +74,7 @@ from .roger import roger_fit
 from .vector_fit import _check_polynomial_order, _n_real_equations, vector_fit
 
 __all__ = [
-    "fit_rom", "PropellerROM", "FitAccuracy", "PoleTable", "ROMStateSpace", "ControlROM",
+    "fit_rom", "PropellerROM", "FitAccuracy", "PoleTable",
     "KIND", "SCHEMA_VERSION", "METHODS", "DEFAULT_TOL", "error_scales",
 ]
 
@@ -120,10 +121,10 @@ _METHOD_NAMES = {"vf": "vector fitting", "roger": "Roger", "minimum-state": "min
 # small result objects
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False, repr=False)
-class FitAccuracy(_EntryErrors):
+class FitAccuracy(v.FrozenPickle, _EntryErrors):
     """Per-entry accuracy of a ROM against sampled spectra (the project metric, module notes).
 
-    Attributes
+    Parameters
     ----------
     relative : ndarray, shape (p, m)
         ``max_k |H_rom - H| / scale`` per entry (dimensionless).
@@ -181,7 +182,7 @@ class FitAccuracy(_EntryErrors):
 class PoleTable:
     """The ROM's poles, one per real pole or conjugate pair (``Im >= 0`` representative).
 
-    Attributes
+    Parameters
     ----------
     poles : ndarray of complex, shape (k,)
         Poles, 1/s (real poles first, then pairs by frequency).
@@ -200,6 +201,12 @@ class PoleTable:
     natural_frequency_hz: np.ndarray
     damping_ratio: np.ndarray
     n_states: np.ndarray
+
+    def __post_init__(self):
+        object.__setattr__(self, "poles", v.frozen_array(self.poles, complex))
+        for name in ("frequency_hz", "natural_frequency_hz", "damping_ratio"):
+            object.__setattr__(self, name, v.frozen_array(getattr(self, name)))
+        object.__setattr__(self, "n_states", v.frozen_array(self.n_states, np.int64))
 
     def __len__(self) -> int:
         return int(self.poles.size)
@@ -223,76 +230,11 @@ class PoleTable:
         return f"PoleTable({len(self)} poles/pairs, {int(self.n_states.sum())} states)"
 
 
-@dataclass(frozen=True, eq=False)
-class ROMStateSpace:
-    """The ROM's matrices with labels: ``x' = A x + B X``, ``F = C x + D0 X + D1 X' + D2 X''``.
-
-    Attributes
-    ----------
-    A : ndarray, shape (n, n)
-        State matrix, 1/s.
-    B : ndarray, shape (n, m)
-        Input matrix (hub motion).
-    C : ndarray, shape (p, n)
-        Output matrix (hub loads).
-    D0, D1, D2 : ndarray, shape (p, m)
-        Feed-through of the hub motion, velocity and acceleration (stiffness-, damping- and
-        mass-like; units load/DOF times s^q).
-    inputs, outputs : tuple of str
-        Hub DOF and load labels.
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D0: np.ndarray
-    D1: np.ndarray
-    D2: np.ndarray
-    inputs: tuple[str, ...]
-    outputs: tuple[str, ...]
-
-    @property
-    def n_states(self) -> int:
-        return self.A.shape[0]
-
-
-@dataclass(frozen=True, eq=False)
-class ControlROM:
-    """The ROM for python-control: the proper part as a ``control.StateSpace`` plus ``D1, D2``.
-
-    Unpacks as ``sys, D1, D2 = rom.to_control()``.
-
-    Attributes
-    ----------
-    sys : control.StateSpace
-        ``C (sI - A)^-1 B + D0`` with named inputs (hub DOFs) and outputs (hub loads).
-    D1, D2 : ndarray, shape (p, m)
-        Loads per unit hub velocity and acceleration (``H = sys(s) + D1 s + D2 s^2``).
-    """
-
-    sys: object
-    D1: np.ndarray
-    D2: np.ndarray
-
-    def __iter__(self):
-        return iter((self.sys, self.D1, self.D2))
-
-    def transfer(self, omega) -> np.ndarray:
-        """``H[n_freq, p, m]`` at ``omega`` (rad/s) through python-control's own evaluation."""
-        import control
-
-        omega = v.omega_array("omega", omega)
-        resp = control.frequency_response(self.sys, omega)
-        G = np.asarray(resp.complex).reshape(self.D1.shape + (omega.size,))
-        s = (1j * omega)[:, None, None]
-        return np.moveaxis(G, -1, 0) + s * self.D1 + s**2 * self.D2
-
-
 # --------------------------------------------------------------------------------------------
 # the ROM
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False, repr=False)
-class PropellerROM:
+class PropellerROM(v.FrozenPickle):
     """Real state-space ROM of the isolated propeller's hub transfer matrix.
 
     ``x_a' = A x_a + B X``, ``F = C x_a + D0 X + D1 X' + D2 X''``, i.e.
@@ -412,14 +354,17 @@ class PropellerROM:
 
     @property
     def D0(self) -> np.ndarray:
+        """Loads per unit hub motion (stiffness-like), ``D[0]``, (p, m)."""
         return self.D[0]
 
     @property
     def D1(self) -> np.ndarray:
+        """Loads per unit hub velocity (damping-like), ``D[1]``, (p, m)."""
         return self.D[1]
 
     @property
     def D2(self) -> np.ndarray:
+        """Loads per unit hub acceleration (mass-like), ``D[2]``, (p, m)."""
         return self.D[2]
 
     @property
@@ -433,34 +378,48 @@ class PropellerROM:
         return not np.any(_unstable(self.poles))
 
     # ---- evaluation -----------------------------------------------------------------------
-    def hub_state_space(self) -> HubStateSpace:
-        """Coupling interface: :class:`~whirlrom.hub_model.HubStateSpace` with ``B = (B, 0, 0)``.
-
-        Accepted by :class:`whirlrom.coupling.CoupledSystem` as the propeller model.
-        """
-        return self._hub
-
     @functools.cached_property
-    def _hub(self) -> HubStateSpace:
+    def state_space(self) -> HubStateSpace:
+        """The ROM as a :class:`~whirlrom.hub_model.HubStateSpace`: ``B = (B, 0, 0)``, states
+        ``xa0, xa1, ...``; what :meth:`transfer` evaluates and coupling uses."""
         # cached in the instance __dict__ (allowed for frozen dataclasses)
         B3 = np.zeros((3, self.n_states, len(self.inputs)))
         B3[0] = self.B
         return HubStateSpace(self.A, B3, self.C, self.D, inputs=self.inputs, outputs=self.outputs,
                              states=tuple(f"xa{i}" for i in range(self.n_states)))
 
+    def hub_state_space(self) -> HubStateSpace:
+        """Coupling interface: :attr:`state_space` (accepted by
+        :class:`whirlrom.coupling.CoupledSystem` as the propeller model)."""
+        return self.state_space
+
     def transfer_s(self, s) -> np.ndarray:
-        """Transfer matrix ``H[n_s, p, m]`` at complex points ``s`` (1/s), from the state space."""
-        s = np.atleast_1d(np.asarray(s))
-        if s.ndim != 1 or not np.issubdtype(s.dtype, np.number):
-            raise ValueError(f"s must be a 1-D array of complex points (1/s), got shape {s.shape}")
-        s = s.astype(complex)
-        if not np.all(np.isfinite(s)):
-            raise ValueError("s contains non-finite values (NaN or inf)")
-        return self._hub.transfer_s(s)
+        """Transfer matrix at complex points, from the state space.
+
+        Parameters
+        ----------
+        s : complex or array_like of complex, shape (n_s,)
+            Laplace variable, 1/s.
+
+        Returns
+        -------
+        ndarray of complex, shape (n_s, p, m)
+        """
+        return self.state_space.transfer_s(s)
 
     def transfer(self, omega) -> np.ndarray:
-        """Frequency response ``H[n_freq, p, m]`` at angular frequencies ``omega`` (rad/s)."""
-        return self.transfer_s(1j * v.omega_array("omega", omega))
+        """Frequency response at angular frequencies ``omega``.
+
+        Parameters
+        ----------
+        omega : float or array_like of float, shape (n_freq,)
+            Angular frequencies, rad/s.
+
+        Returns
+        -------
+        ndarray of complex, shape (n_freq, p, m)
+        """
+        return self.state_space.transfer(omega)
 
     def spectra(self, omega=None) -> TransferMatrix:
         """The ROM sampled as a :class:`~whirlrom.transfer_matrix.TransferMatrix`.
@@ -513,46 +472,24 @@ class PropellerROM:
                          n_states=v.frozen_array(states, np.int64))
 
     # ---- exports --------------------------------------------------------------------------
-    def to_statespace(self) -> ROMStateSpace:
-        """Labelled matrices ``A, B, C, D0, D1, D2`` (read-only arrays)."""
-        return ROMStateSpace(A=self.A, B=self.B, C=self.C, D0=self.D[0], D1=self.D[1],
-                             D2=self.D[2], inputs=self.inputs, outputs=self.outputs)
+    def to_statespace(self) -> HubStateSpace:
+        """The labelled matrices as a :class:`~whirlrom.hub_model.HubStateSpace` (read-only
+        arrays; ``D0, D1, D2 = D``): the same object as :attr:`state_space`."""
+        return self.state_space
 
-    def to_control(self) -> ControlROM:
+    def to_control(self):
         """The ROM for python-control (0.10): proper part as a ``control.StateSpace``.
 
         Returns
         -------
-        ControlROM
+        whirlrom.hub_model.ControlStateSpace
             ``sys, D1, D2 = rom.to_control()``: ``sys`` is ``C (sI - A)^-1 B + D0`` with
             inputs named by the hub DOFs, outputs by the hub loads and states ``xa0, ...``;
             ``D1, D2`` (p, m) are the loads per unit hub velocity and acceleration, so that
-            ``H(s) = sys(s) + D1 s + D2 s^2``.
-
-        Notes
-        -----
-        The improper terms ``D1 s + D2 s^2`` cannot live in a proper ``StateSpace``; they act
-        on the hub velocity and acceleration, which a structural model provides. To close the
-        loop with a structure ``M q'' + (D + G(Omega)) q' + K q = Phi^T F`` (hub motion
-        ``X = Phi q``; ``Phi_in`` = rows of ``Phi`` for the ROM's inputs, ``Phi_out`` = rows of
-        the DOFs conjugate to its outputs, x<->Fx, ..., psi<->Mz), move the polynomial terms
-        into the structure,
-
-            (M - Phi_out^T D2 Phi_in) q'' + (D + G - Phi_out^T D1 Phi_in) q' + K q = Phi_out^T y,
-
-        write it as a state space with input ``y`` (the loads, p) and output
-        ``X = Phi_in q`` (m), and connect ``y = sys X`` (the proper part, which includes
-        ``D0``) by positive feedback: ``control.feedback(structure_sys, sys, sign=+1)``.
-        :class:`whirlrom.coupling.CoupledSystem` assembles the same equations from
-        :meth:`hub_state_space` (tests/test_rom.py checks that both give the same
-        eigenvalues).
+            ``H(s) = sys(s) + D1 s + D2 s^2``. See :meth:`HubStateSpace.to_control` for closing
+            the loop with a structure.
         """
-        import control
-
-        sys = control.ss(self.A, self.B, self.C, self.D[0], inputs=list(self.inputs),
-                         outputs=list(self.outputs),
-                         states=[f"xa{i}" for i in range(self.n_states)] or None)
-        return ControlROM(sys=sys, D1=np.array(self.D[1]), D2=np.array(self.D[2]))
+        return self.state_space.to_control()
 
     # ---- report ---------------------------------------------------------------------------
     def fit_report(self) -> str:
@@ -725,7 +662,7 @@ def _conjugate_states(poles, states, k) -> int:
 
 def _vanishes(load: str, dof: str) -> bool:
     # the identification module owns the symmetry rule (one definition for both metrics)
-    from ..identification.pulse import vanishes_by_symmetry
+    from ..labels import vanishes_by_symmetry
 
     return bool(vanishes_by_symmetry(load, dof))
 
@@ -1000,6 +937,7 @@ def _n_poles_arg(n_poles):
 # --------------------------------------------------------------------------------------------
 # the fit
 # --------------------------------------------------------------------------------------------
+@blas_confined
 def fit_rom(
     tm: TransferMatrix,
     method: str = "vf",
@@ -1194,7 +1132,7 @@ def fit_rom(
         "wall_time_s": time.perf_counter() - t_start,
         "whirlrom_version": wio._package_version(),
     }
-    rom = PropellerROM(A=ss.A, B=ss.B, C=ss.C, D=ss.D, inputs=tm.inputs, outputs=tm.outputs,
+    rom = PropellerROM(A=ss.A, B=ss.B[0], C=ss.C, D=ss.D, inputs=tm.inputs, outputs=tm.outputs,
                        poles=poles, residues=residues, pole_states=ranks,
                        operating_point=tm.operating_point, provenance=prov, error=accuracy)
 
