@@ -129,11 +129,15 @@ DEMO_AGREEMENT = {
 }
 
 
+_BOOKKEEPING = ("case", "complete", "interrupted", "interrupted_stage")
+
+
 def _flatten(tree, prefix=()):
-    """{path tuple: leaf} of a summary, without timings and "_"-prefixed notes."""
+    """{path tuple: leaf} of a summary, without timings, "_"-prefixed notes and the run's
+    bookkeeping (the case string, the completeness flags; checked separately)."""
     out = {}
     for key, val in tree.items():
-        if "timings" in key or key.startswith("_") or key == "case":
+        if "timings" in key or key.startswith("_") or key in _BOOKKEEPING:
             continue
         if isinstance(val, dict) and val:
             out.update(_flatten(val, (*prefix, key)))
@@ -195,6 +199,7 @@ def test_demo_quick(tmp_path):
     assert summary["flutter"]["rigid"]["houbolt_reed"]["rotor_speed_rad_s"] == pytest.approx(
         houbolt, rel=EXACT_ROOT_RTOL
     )
+    assert summary["complete"] is True and summary["interrupted"] is False
     # every number, ROM state count and mode name against the stored copy
     new = _flatten(summary)
     stored = _flatten(json.loads((DATA / "demo_quick_summary.json").read_text()))
