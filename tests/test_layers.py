@@ -25,6 +25,7 @@ PACKAGE_DIR = Path(whirlrom.__file__).resolve().parent
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     # lowest first; a module is in the layer of its longest matching prefix
     ("base", ("whirlrom._validation", "whirlrom._eigen", "whirlrom._threads", "whirlrom._version",
+              "whirlrom._interrupts",
               "whirlrom.warnings", "whirlrom.labels", "whirlrom.io")),
     ("parameters", ("whirlrom.propeller", "whirlrom.aero", "whirlrom.blades")),
     ("hub models", ("whirlrom.hub_model", "whirlrom.modes", "whirlrom.transfer_matrix")),
@@ -33,7 +34,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("rational", ("whirlrom.rational",)),
     ("structure", ("whirlrom.structure",)),
     ("coupling", ("whirlrom.coupling",)),
-    ("solvers", ("whirlrom.solvers",)),
+    ("solvers", ("whirlrom.solvers", "whirlrom.suppression")),
     ("studies", ("whirlrom.studies", "whirlrom.reference", "whirlrom.config", "whirlrom.plotting",
                  "whirlrom.design")),
     ("top", ("whirlrom.cli", "whirlrom")),
@@ -60,7 +61,6 @@ MAX_MODULE_LINES = 900
 
 PENDING_SPLITS: frozenset[str] = frozenset({
     # modules over MAX_MODULE_LINES whose split is scheduled on another branch; only shrinks
-    "whirlrom.rational.rom",  # 1,253 lines: split after the LTI/mode-type changes land
 })
 
 PENDING_MOVES: frozenset[tuple[str, str]] = frozenset({

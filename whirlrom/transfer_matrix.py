@@ -2,11 +2,11 @@
 
 A :class:`TransferMatrix` holds ``H[k, i, j] = dF_i / dX_j`` at angular frequencies
 ``omega[k]`` (rad/s) with the load labels of its rows and the hub-DOF labels of its columns
-(DESIGN.md section 2), the operating point it belongs to and a provenance record (what model,
-which method, which settings, which whirlrom version). It is what identification produces,
-what fitting consumes, what the pk/g-methods interpolate (:meth:`TransferMatrix.transfer`),
-and what tests compare
-(:meth:`TransferMatrix.relative_error`, the metric of DESIGN.md section 5, rung 3).
+(``docs/conventions.md#transfer-arrays``), the operating point it belongs to and a provenance
+record (what model, which method, which settings, which whirlrom version). It is what
+identification produces, what fitting consumes, what the pk/g-methods interpolate
+(:meth:`TransferMatrix.transfer`), and what tests compare
+(:meth:`TransferMatrix.relative_error`, the metric of ``docs/verification.md#accuracy-measure``).
 
 Interpolation
 -------------
@@ -34,7 +34,7 @@ from scipy.interpolate import CubicSpline
 
 from . import _validation as v
 from . import io as wio
-from .labels import HUB_DOFS, HUB_LOADS, entry_unit, label_indices
+from .labels import HUB_DOFS, HUB_LOADS, PROPELLER_INPUTS, entry_unit, label_indices
 from .propeller import OperatingPoint
 
 __all__ = ["TransferMatrix", "SpectrumError", "KIND", "SCHEMA_VERSION"]
@@ -85,7 +85,7 @@ class _EntryErrors:
         i, j = np.unravel_index(int(np.argmax(self.relative)), self.relative.shape)
         return (self.outputs[i], self.inputs[j])
 
-    def entry(self, output: str, input: str) -> float:  # noqa: A002 - label name as in DESIGN
+    def entry(self, output: str, input: str) -> float:  # noqa: A002 - label name as in docs/conventions.md#labels
         """Relative error of entry ``output / input``.
 
         Parameters
@@ -127,7 +127,7 @@ class _EntryErrors:
 
 @dataclass(frozen=True, eq=False, repr=False)
 class SpectrumError(_EntryErrors):
-    """Per-entry error of one spectrum against a reference (DESIGN.md section 5, rung 3).
+    """Per-entry error of one spectrum against a reference (``docs/verification.md#accuracy-measure``).
 
     ``relative[i, j] = max_k |H_a - H_b| / max_k |H_b|`` over the common frequency grid,
     where ``H_b`` is the reference. An entry whose reference is identically zero has relative
@@ -211,7 +211,8 @@ class TransferMatrix:
     outputs : sequence of str
         Distinct load labels of the rows, from ``HUB_LOADS`` (default all six).
     inputs : sequence of str
-        Distinct hub-DOF labels of the columns, from ``HUB_DOFS`` (default all six).
+        Distinct input labels of the columns: hub DOFs from ``HUB_DOFS`` (default all six)
+        and the cyclic-pitch inputs ``pitch_1c``, ``pitch_1s`` (:data:`whirlrom.labels.PROPELLER_INPUTS`).
     operating_point : OperatingPoint, optional
         Flight condition the spectra belong to.
     provenance : mapping, optional
@@ -231,7 +232,7 @@ class TransferMatrix:
     def __post_init__(self):
         set_ = object.__setattr__
         outputs = v.label_tuple("outputs", self.outputs, HUB_LOADS)
-        inputs = v.label_tuple("inputs", self.inputs, HUB_DOFS)
+        inputs = v.label_tuple("inputs", self.inputs, PROPELLER_INPUTS)
         omega = np.array(_omega("omega", self.omega), dtype=float, copy=True)
         steps = np.diff(omega)
         if np.any(steps <= 0):
@@ -637,7 +638,8 @@ class TransferMatrix:
 
     # ---- comparison --------------------------------------------------------------------
     def relative_error(self, other: TransferMatrix, *, omega=None) -> SpectrumError:
-        """Per-entry error of ``self`` against the reference ``other`` (DESIGN.md section 5).
+        """Per-entry error of ``self`` against the reference ``other``
+        (``docs/verification.md#accuracy-measure``).
 
         ``e[i, j] = max_k |H_self - H_other| / max_k |H_other|``, entries matched by label
         (``other`` must contain all of ``self``'s labels; it may have more).
@@ -764,7 +766,7 @@ class TransferMatrix:
             inputs = wio.read_strings(f, "inputs")
             try:
                 outputs = v.label_tuple("outputs", outputs, HUB_LOADS)
-                inputs = v.label_tuple("inputs", inputs, HUB_DOFS)
+                inputs = v.label_tuple("inputs", inputs, PROPELLER_INPUTS)
             except (TypeError, ValueError) as exc:
                 raise wio.InvalidContentError(fname, str(exc)) from exc
             omega = wio.read_array(f, "omega", ndim=1, units="rad/s", complex_=False)

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .. import _eigen
+from .. import _eigen, _interrupts
 from .. import _validation as v
 from .._threads import blas_confined
 from ..modes import Modes
@@ -466,7 +466,7 @@ def flutter_sweep(
     damping_max: float = 0.25,
     flutter_rtol: float | None = None,
     find_flutter: bool = True,
-    reuse_identified: bool = True,
+    reuse_identified: bool = False,
 ) -> FlutterSweep:
     """Sweep the rotor speed at constant advance ratio and locate flutter points.
 
@@ -497,10 +497,12 @@ def flutter_sweep(
     find_flutter : bool
         Locate damping zero crossings by root finding (set False for a quick look).
     reuse_identified : bool
-        For methods on identified spectra: first narrow each flutter bracket with the rotor
-        speeds whose spectra the context has identified already (by any method), which saves
-        identifications. False: a root find of this method alone (independent of the
-        iterates of other methods on the same context).
+        Default False: every flutter point is a root find of this method alone, independent
+        of what other methods computed on the same context (so the pk, g and cFRF points are
+        separate answers, not copies of one bracketing sequence). True, for methods on
+        identified spectra: first narrow each bracket with the rotor speeds whose spectra the
+        context has identified already (by any method), which saves identifications but can
+        make the methods land on the same cached speed.
 
     Returns
     -------
@@ -530,9 +532,11 @@ def flutter_sweep(
         try:
             candidates.append(solve_point(ctx, method, om, options))
         except Exception as exc:  # noqa: BLE001 - a failing point must not lose the sweep
+            _interrupts.raise_if_interrupted()  # a SIGINT that compiled code turned into an error
             log.warning("%s at %.4g rad/s failed: %s", method, om, exc)
             failures.append((float(om), f"{type(exc).__name__}: {exc}"))
             candidates.append(None)
+        _interrupts.raise_if_interrupted()
     ok = [i for i, c in enumerate(candidates) if c is not None]
     if not ok:
         raise SweepPointError(f"every point of the {method} sweep failed; first error: {failures[0][1]}")
@@ -596,6 +600,7 @@ def flutter_sweep(
                         )
                     )
                 except Exception as exc:  # noqa: BLE001 - keep the sweep, report the failure
+                    _interrupts.raise_if_interrupted()
                     log.warning(
                         "flutter point of %s (%s) between %.4g and %.4g rad/s not found: %s",
                         labels[j],
