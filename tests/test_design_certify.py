@@ -227,7 +227,7 @@ def test_unstable_designs_are_reported(houbolt):
     with pytest.raises(ValueError, match="at least one"):
         certify_box(case, {}, rotor_speed=OMEGA, hub=hr)
     with pytest.raises(ValueError, match="rotor_speed"):
-        certify_box(case, BOX, hub=hr)
+        certify_box(case.replace(nominal_rotor_speed=None), BOX, hub=hr)
 
 
 def _script(name):

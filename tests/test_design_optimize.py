@@ -173,7 +173,7 @@ def test_bad_settings_are_refused(rigid):
     case, ctx = rigid
     spec = {"stiffness_pitch": (1e4, 2e5)}
     with pytest.raises(ValueError, match="max_operating_speed"):
-        optimize_margins(case, spec, context=ctx)
+        optimize_margins(case.replace(nominal_rotor_speed=None), spec, context=ctx)
     with pytest.raises(ValueError, match="speed_margin must be >= 1"):
         optimize_margins(case, spec, context=ctx, max_operating_speed=NOMINAL, speed_margin=0.9)
     with pytest.raises(ValueError, match="objective must be one of"):

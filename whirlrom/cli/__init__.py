@@ -6,13 +6,15 @@
 ``whirlrom fit``           ROM of a spectrum file -> .h5, with a fit report
 ``whirlrom sweep``         rotor-speed sweep and flutter points of a TOML definition -> .h5
 ``whirlrom map``           stability map of a TOML definition ([map] table) -> .h5 [and figure]
+``whirlrom optimize``      stability-margin optimisation of a TOML definition ([optimize]) -> .json
 ``whirlrom report``        readable summary of any whirlrom result file
 
 Run definitions are TOML files (docs/configuration.md). Every command reads and checks its
 inputs and output paths before it computes anything. Progress bars go to stderr, only on a
 terminal and not with ``--quiet``.
 
-Exit status: 0 done; 1 the computation failed; 2 usage or configuration error (bad argument,
+Exit status: 0 done; 1 the computation failed (for ``optimize`` also: no feasible or no
+verified optimum; the result file says which); 2 usage or configuration error (bad argument,
 invalid TOML file, unwritable output path, unreadable input file); 130 interrupted (Ctrl-C:
 nothing half-written is left behind).
 """
@@ -142,6 +144,15 @@ def build_parser() -> argparse.ArgumentParser:
     smap.add_argument("-o", "--output", default="map.h5", help="map file .h5 (default: map.h5)")
     smap.add_argument("--plot", default=None, help="also draw the map into this figure file")
     smap.set_defaults(func=commands.stability_map)
+
+    opt = sub.add_parser("optimize", parents=[common],
+                         help="stability-margin optimisation of a TOML definition with an [optimize] table")
+    opt.add_argument("config",
+                     help="TOML run definition with [optimize] (and [structure], or reference = ...)")
+    opt.add_argument("-o", "--output", default="optimum.json",
+                     help="result file .json: optimum parameters, active constraints, exact verification "
+                          "(default: optimum.json)")
+    opt.set_defaults(func=commands.optimize)
 
     rep = sub.add_parser("report", parents=[common], help="readable summary of whirlrom result files")
     rep.add_argument("files", nargs="+", help="whirlrom .h5 files (spectra, ROMs, sweeps, maps, ...)")

@@ -19,7 +19,8 @@ import numpy as np
 from .. import _interrupts
 from .output import OutputSet, UsageError, check_output, check_output_dir, note, progress_wanted, save_figure
 
-__all__ = ["usage", "demo", "identify", "plot_spectra", "fit", "sweep", "sweep_outputs", "stability_map"]
+__all__ = ["usage", "demo", "identify", "plot_spectra", "fit", "sweep", "sweep_outputs", "stability_map",
+           "optimize"]
 
 
 @contextlib.contextmanager
@@ -441,4 +442,64 @@ def stability_map(args) -> int:
     print(f"written to {out.resolve()}")
     if figure is not None:
         print(f"figure: {figure.resolve()}")
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
+# optimize
+# ---------------------------------------------------------------------------------------------
+def optimize(args) -> int:
+    """``whirlrom optimize``: a stability-margin optimisation of the file's case (``[optimize]``).
+
+    The result file is written whatever the outcome (``"status"``: optimal, infeasible or
+    failed); the exit status is 0 only for an optimal design that passed its verification.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``config``, ``output``, ``quiet``.
+    """
+    from ..design import run_optimize
+
+    quiet = _quiet(args)
+    with usage():
+        from ..config import load_config
+
+        cfg = load_config(args.config)
+        if cfg.optimize is None:
+            raise UsageError(f"{args.config}: needs an [optimize] table (design variables, margins); see "
+                             "docs/configuration.md")
+        out = check_output(args.output, "-o/--output", (".json",))
+        opt = cfg.optimize
+        case = opt.case()
+    a = opt.arguments
+    om = a.get("max_operating_speed", case.nominal_rotor_speed)
+    names = ", ".join(f"{n} (tied: {spec['tied_to']})" if "tied_to" in spec else n
+                      for n, spec in a["variables"].items())
+    note("optimize", f"{case.name}: {a.get('objective', 'sum')} of {names}; stable up to "
+         f"{a.get('speed_margin', 1.15):g} x {om:.6g} rad/s ({om * 30 / math.pi:.6g} rpm) on the "
+         f"{a.get('hub', 'rom')} hub model" + (", then an exact verification sweep" if a.get("verify", True)
+                                               else ""), quiet=quiet)
+    # the result is published only when the whole run completes (Ctrl-C leaves no file)
+    with OutputSet() as files:
+        res = run_optimize(case, opt, out=files.path(out), progress=progress_wanted(quiet))
+        _interrupts.raise_if_interrupted()
+    for name, x in res.parameters.items():
+        print(f"{name:24s} {x:.8g}")
+    print(f"status {res.status}, objective {res.objective:.8g} (initial {res.initial_objective:.8g})")
+    if res.rom_flutter_speed is not None:
+        print(f"flutter speed of the optimum (ROM) {res.rom_flutter_speed:.6g} rad/s")
+    ver = res.verification
+    if ver is not None:
+        onset = "none in the swept range" if ver.onset_speed is None else f"{ver.onset_speed:.6g} rad/s"
+        print(f"exact verification: {'passed' if ver.passed else 'FAILED'} (least margin "
+              f"{ver.min_margin:.3e}, flutter onset {onset})")
+    print(f"written to {out.resolve()}")
+    if not res.success:
+        note("optimize", f"{res.status}: {res.message}")
+        return 1
+    if ver is not None and not ver.passed:
+        note("optimize", "the optimum failed its exact verification (least margin "
+             f"{ver.min_margin:.3e} < -{ver.damping_tol:g}); try hub = \"exact\" or a finer n_speeds")
+        return 1
     return 0

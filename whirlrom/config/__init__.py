@@ -2,7 +2,7 @@
 
 A file describes a propeller (or names the reference case), its flight condition, the
 propeller model, the structure it is coupled with, and the studies to run on it
-(``[sweep]``, ``[map]``). The complete format, generated from :data:`SCHEMA`, is in
+(``[sweep]``, ``[map]``, ``[optimize]``). The complete format, generated from :data:`SCHEMA`, is in
 ``docs/configuration.md``; the README shows a complete example.
 
 Example::
@@ -41,6 +41,7 @@ from __future__ import annotations
 from .docs import schema_markdown
 from .errors import ConfigError, ConfigTypeError
 from .maps import MapAxisConfig, MapConfig, load_map_config, read_map_table
+from .optimize import OptimizeConfig, read_optimize_table
 from .reader import RunConfig, SweepConfig, load_config, parse_config
 from .schema import SCHEMA
 
@@ -49,6 +50,7 @@ __all__ = [
     "ConfigTypeError",
     "MapAxisConfig",
     "MapConfig",
+    "OptimizeConfig",
     "RunConfig",
     "SweepConfig",
     "SCHEMA",
@@ -56,5 +58,6 @@ __all__ = [
     "load_map_config",
     "parse_config",
     "read_map_table",
+    "read_optimize_table",
     "schema_markdown",
 ]

@@ -60,7 +60,7 @@ find_flutter = true
 _INTRO = """\
 # Configuration files
 
-whirlrom's command line (`whirlrom identify`, `sweep`, `map`) reads a run definition from a
+whirlrom's command line (`whirlrom identify`, `sweep`, `map`, `optimize`) reads a run definition from a
 TOML file. A file describes either the **reference case** (`reference = "rigid"`, see
 [conventions](conventions.md#reference-case)) with optional overrides, or a **propeller
 of its own** with its flight condition, the structure it is coupled with and the studies to

@@ -66,6 +66,8 @@ class RunConfig:
         ``[sweep]`` (the reference sweep grid with ``reference = ...`` and no ``[sweep]``).
     map : object, optional
         The checked ``[map]`` table (:class:`~whirlrom.config.MapConfig` once read).
+    optimize : object, optional
+        The ``[optimize]`` table (:class:`~whirlrom.config.OptimizeConfig`).
     band_hz : float
         Identified band 0..band_hz, Hz (``[model]``).
     n_frequencies : int
@@ -86,6 +88,7 @@ class RunConfig:
     structure: object = None
     sweep: SweepConfig | None = None
     map: object = None
+    optimize: object = None
     band_hz: float = ref.BAND_HZ
     n_frequencies: int = ref.N_FREQUENCIES
     fit_tol: float = 1e-5
@@ -422,11 +425,12 @@ def parse_config(text: str, source: str = "<string>", *, directory=None) -> RunC
         source=source,
         tables=tuple(p for p in sections if p),
     )
-    if (sweep is not None or "map" in sections) and structure is None:
-        table_name = "sweep" if sweep is not None else "map"
+    studies = sweep is not None or "map" in sections or "optimize" in sections
+    if studies and structure is None:
+        table_name = "sweep" if sweep is not None else ("map" if "map" in sections else "optimize")
         raise src.error((table_name,), "needs a [structure] table (kind = \"pylon\" or \"modal\"): the "
                         "structure the propeller is coupled with", table_path=table_name)
-    if (sweep is not None or "map" in sections) and not (op.airspeed > 0 and op.rotor_speed > 0):
+    if studies and not (op.airspeed > 0 and op.rotor_speed > 0):
         given = sections.get("operating_point") or ()
         bad = "airspeed" if not op.airspeed > 0 else ("rpm" if "rpm" in given else "rotor_speed")
         raise src.error(("operating_point", bad), "sweeps and maps hold the advance ratio V / (Omega R) of "
@@ -449,6 +453,13 @@ def parse_config(text: str, source: str = "<string>", *, directory=None) -> RunC
         with b.building("map"):
             map_cfg = build_map(sections["map"], src, cfg.case(), given)
         cfg = replace(cfg, map=replace(map_cfg, run=cfg))
+    if "optimize" in sections:
+        from dataclasses import replace
+
+        from .optimize import build_optimize
+
+        opt = build_optimize(sections["optimize"], src, cfg.case())
+        cfg = replace(cfg, optimize=replace(opt, run=cfg))
     return cfg
 
 
@@ -460,7 +471,7 @@ def load_config(path) -> RunConfig:
     ----------
     path : str or os.PathLike
         TOML file: ``[propeller]`` (and ``[operating_point]``) or ``reference = "<blade>"``;
-        optionally ``[model]``, ``[structure]``, ``[sweep]``, ``[map]``.
+        optionally ``[model]``, ``[structure]``, ``[sweep]``, ``[map]``, ``[optimize]``.
 
     Returns
     -------

@@ -23,12 +23,14 @@ from dataclasses import dataclass, field
 from .types import (
     REQUIRED,
     Boolean,
+    DesignVariables,
     Integer,
     Invalid,
     MapAxis,
     Matrix,
     Number,
     NumberTable,
+    Objective,
     PerStrip,
     SpeedGrid,
     Text,
@@ -40,7 +42,7 @@ from .types import (
 __all__ = ["Key", "Variant", "Table", "SCHEMA", "TABLES", "MAP_METHODS", "table",
            # the value types, re-exported: the schema's vocabulary
            "REQUIRED", "Invalid", "ValueType", "Number", "Integer", "Boolean", "Text", "PerStrip", "Texts",
-           "Matrix", "SpeedGrid", "MapAxis", "NumberTable", "toml_type"]
+           "Matrix", "SpeedGrid", "MapAxis", "NumberTable", "Objective", "DesignVariables", "toml_type"]
 
 
 @dataclass(frozen=True)
@@ -230,7 +232,7 @@ _TOP = Table(
         "A file describes either the reference case (`reference = ...`, optionally with "
         "`[operating_point]`, `[model]`, `[structure]`, `[sweep]`, `[map]` overriding its parts) "
         "or a propeller of its own (`[propeller]` and `[operating_point]`, plus `[structure]` for "
-        "sweeps and maps)."
+        "sweeps, maps and optimisations); `[optimize]` adds a margin optimisation to either."
     ),
     keys=(
         Key("reference", Text(_reference_blades, "a reference blade variant: \"rigid\", "
@@ -434,7 +436,73 @@ _MAP = Table(
     ),
 )
 
-SCHEMA: tuple[Table, ...] = (_TOP, _PROPELLER, _BLADE, _OPERATING_POINT, _MODEL, _STRUCTURE, _SWEEP, _MAP)
+_MAX_SPEED_DOC = "the operating point's rotor speed"
+_MIN_SPEED_DOC = "the first [sweep] speed, else 0.25 x the maximum operating speed"
+
+_OPTIMIZE = Table(
+    path="optimize",
+    doc=(
+        "A stability-margin optimisation of structural parameters (`whirlrom optimize`, "
+        "`whirlrom.design.optimize_margins`; see [design.md](design.md#margin-optimisation)): "
+        "minimise the objective over the design variables subject to every coupled mode having "
+        "a damping ratio >= `min_damping_ratio` at every rotor speed from `min_rpm` up to "
+        "`speed_margin` x the maximum operating speed, on the constant-advance line of "
+        "`[operating_point]`, and optionally a damping floor `g = 2 zeta >= damping_floor_g` up to "
+        "`floor_max_rpm`. The starting design is `[structure]` (or the reference pylon). Design "
+        "variables are tables named after the structure's design parameters "
+        "(`whirlrom.design.design_parameters`: for a pylon `stiffness_pitch`, `stiffness_yaw`, "
+        "`damping_pitch`, `pitch_frequency_hz`, ...), in the parameter's SI units: "
+        "`[optimize.variables.stiffness_pitch]` with `lower`, `upper` and optionally `initial`, or "
+        "`tied_to = \"stiffness_pitch\"` for a parameter that takes another variable's value "
+        "(isotropic). An infeasible problem is a result (`\"status\": \"infeasible\"`), not an error."
+    ),
+    keys=(
+        Key("variables", DesignVariables(), "Design variables, one table per parameter.",
+            "SI of the parameter", REQUIRED),
+        Key("objective", Objective(), "Minimised: the sum of the design variables, or a weighted sum of "
+            "parameters (tied ones included).", default="sum"),
+        Key("max_operating_rpm", Number(low=0.0, low_open=True), "Maximum operating rotor speed.", "rpm",
+            default_doc=_MAX_SPEED_DOC),
+        Key("max_operating_speed", Number(low=0.0, low_open=True), "Maximum operating rotor speed.", "rad/s",
+            default_doc=_MAX_SPEED_DOC),
+        Key("speed_margin", Number(low=1.0), "Constraints up to this factor x the maximum operating speed "
+            "(1.15: CS 25.629).", "", 1.15),
+        Key("min_rpm", Number(low=0.0, low_open=True), "Lower end of the constrained speed range.", "rpm",
+            default_doc=_MIN_SPEED_DOC),
+        Key("min_speed", Number(low=0.0, low_open=True), "Lower end of the constrained speed range.", "rad/s",
+            default_doc=_MIN_SPEED_DOC),
+        Key("min_damping_ratio", Number(low=-1.0, high=1.0, high_open=True), "Required damping ratio of "
+            "every coupled mode (0: no flutter, no divergence).", "", 0.0),
+        Key("damping_floor_g", Number(low=0.0, high=2.0, high_open=True), "Required g = 2 zeta up to the "
+            "floor's upper end.", "", default_doc="no floor"),
+        Key("floor_max_rpm", Number(low=0.0, low_open=True), "Upper end of the damping floor.", "rpm",
+            default_doc="the maximum operating speed"),
+        Key("floor_max_speed", Number(low=0.0, low_open=True), "Upper end of the damping floor.", "rad/s",
+            default_doc="the maximum operating speed"),
+        Key("n_speeds", Integer(low=2), "Speeds of the constraint grid (located critical speeds are "
+            "added).", default=16),
+        Key("n_modes", Integer(low=1), "Least-margin eigenvalues constrained per speed.",
+            default_doc="2 x the structure's DOFs"),
+        Key("hub", Text(("rom", "exact")), "Hub model of the constraints: the identified ROM or the exact "
+            "linearisation.", default="rom"),
+        Key("aggregation", Text(("none", "ks")), "One constraint per speed and mode, or one "
+            "Kreisselmeier-Steinhauser constraint.", default="none"),
+        Key("ks_rho", Number(low=0.0, low_open=True), "Kreisselmeier-Steinhauser parameter.", "", 2000.0),
+        Key("n_starts", Integer(low=1), "Starts of the local solver (the initial design, then a seeded "
+            "Sobol screen of the bounds).", default=1),
+        Key("seed", Integer(low=0), "Seed of the Sobol screen.", default=0),
+        Key("max_exchanges", Integer(low=0), "Re-solves with the located critical speeds added, at most.",
+            default=3),
+        Key("verify", Boolean(), "Check the optimum with a dense sweep of the exact linearisation.",
+            default=True),
+        Key("n_verify", Integer(low=3), "Speeds of the verification sweep.", default=61),
+    ),
+    at_most_one=(("max_operating_rpm", "max_operating_speed"), ("min_rpm", "min_speed"),
+                 ("floor_max_rpm", "floor_max_speed")),
+)
+
+SCHEMA: tuple[Table, ...] = (_TOP, _PROPELLER, _BLADE, _OPERATING_POINT, _MODEL, _STRUCTURE, _SWEEP, _MAP,
+                             _OPTIMIZE)
 """Every table of the format, in the order of the documentation."""
 
 TABLES: dict[str, Table] = {t.path: t for t in SCHEMA}

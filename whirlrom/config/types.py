@@ -21,6 +21,8 @@ __all__ = [
     "SpeedGrid",
     "MapAxis",
     "NumberTable",
+    "Objective",
+    "DesignVariables",
     "toml_type",
 ]
 
@@ -521,3 +523,105 @@ class NumberTable(ValueType):
     def describe(self) -> str:
         """``'table of name = number'``."""
         return "a table { name = number, ... }"
+
+
+@dataclass(frozen=True)
+class Objective(ValueType):
+    """An optimisation objective: ``"sum"`` (of the design variables) or a table of weights
+    ``{ parameter = weight, ... }`` (a weighted sum of the parameters)."""
+
+    def check(self, value) -> str | dict[str, float]:
+        """``'sum'`` or a dict of floats (see :class:`ValueType`).
+
+        Parameters
+        ----------
+        value : object
+            The parsed TOML value.
+        """
+        if isinstance(value, str):
+            if value != "sum":
+                raise Invalid(f"must be \"sum\" or a table of parameter weights; got {value!r}")
+            return value
+        if not isinstance(value, dict):
+            raise Invalid(f"expected {self.describe()}, {_got(value)}", is_type=True)
+        if not value:
+            raise Invalid("a table of weights must name at least one parameter")
+        return NumberTable().check(value)
+
+    def describe(self) -> str:
+        """Description of both forms."""
+        return "\"sum\" or a table { parameter = weight, ... }"
+
+
+_VARIABLE_KEYS = ("lower", "upper", "initial", "tied_to")
+
+
+@dataclass(frozen=True)
+class DesignVariables(ValueType):
+    """Design variables of an optimisation: a table with one table per parameter,
+    ``{ lower = ..., upper = ..., initial = ... }`` (``initial`` optional; ``lower < upper``,
+    ``initial`` between them) or ``{ tied_to = "<parameter>" }`` (the same value as that
+    variable). The parameter names are checked against the structure by the reader."""
+
+    def check(self, value) -> dict[str, dict]:
+        """``{name: {'lower', 'upper'[, 'initial']}}`` or ``{name: {'tied_to': other}}`` (see
+        :class:`ValueType`).
+
+        Parameters
+        ----------
+        value : object
+            The parsed TOML value.
+        """
+        if not isinstance(value, dict):
+            raise Invalid(f"expected {self.describe()}, {_got(value)}", is_type=True)
+        if not value:
+            raise Invalid("needs at least one design variable, e.g. [optimize.variables.stiffness_pitch] "
+                          "with lower and upper")
+        out: dict[str, dict] = {}
+        for name, spec in value.items():
+            name = str(name)
+            if not isinstance(spec, dict):
+                raise Invalid(f"expected a table {{ lower = ..., upper = ... }} or {{ tied_to = ... }}, "
+                              f"{_got(spec)}", is_type=True, subkey=(name,))
+            unknown = sorted(set(spec) - set(_VARIABLE_KEYS))
+            if unknown:
+                raise Invalid(f"unknown key {unknown[0]!r}; valid keys: {', '.join(_VARIABLE_KEYS)}",
+                              subkey=(name, unknown[0]))
+            if "tied_to" in spec:
+                other = sorted(set(spec) - {"tied_to"})
+                if other:
+                    raise Invalid(f"tied_to takes no other key (the tied variable has its bounds); got "
+                                  f"{', '.join(other)}", subkey=(name, other[0]))
+                try:
+                    out[name] = {"tied_to": Text().check(spec["tied_to"])}
+                except Invalid as exc:
+                    raise Invalid(exc.message, is_type=exc.is_type, subkey=(name, "tied_to")) from None
+                continue
+            missing = [k for k in ("lower", "upper") if k not in spec]
+            if missing:
+                raise Invalid(f"missing {' and '.join(missing)}: a design variable needs lower and upper "
+                              "bounds (or tied_to)", subkey=(name,))
+            entry = {}
+            for k in ("lower", "upper", "initial"):
+                if k in spec:
+                    try:
+                        entry[k] = _number(spec[k], "a number")
+                    except Invalid as exc:
+                        raise Invalid(exc.message, is_type=exc.is_type, subkey=(name, k)) from None
+            lo, hi = entry["lower"], entry["upper"]
+            if not hi > lo:
+                raise Invalid(f"empty bounds: upper ({hi:g}) must be > lower ({lo:g})",
+                              subkey=(name, "upper"))
+            x0 = entry.get("initial")
+            if x0 is not None and not lo <= x0 <= hi:
+                raise Invalid(f"must lie within the bounds [{lo:g}, {hi:g}], got {x0:g}",
+                              subkey=(name, "initial"))
+            out[name] = entry
+        if all("tied_to" in e for e in out.values()):
+            raise Invalid("every variable is tied_to another: at least one needs lower and upper bounds")
+        return out
+
+    def describe(self) -> str:
+        """Description of the tables."""
+        return ("a table of parameter tables { lower = ..., upper = ..., initial = ... } or "
+                "{ tied_to = \"<parameter>\" }")

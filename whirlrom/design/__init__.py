@@ -15,14 +15,17 @@ optimize
     Stability-margin optimisation (IPOPT through CasADi) with an independent verification.
 certify
     Certified stable regions: Lyapunov LMIs (cvxpy) on the vertices of a stiffness box.
+settings
+    The checked settings of a margin optimisation (what the command line checks before work).
 config
-    The ``[optimize]`` table of a TOML run file and the function the command line calls.
+    The optimisation of a TOML run file's ``[optimize]`` table (what ``whirlrom optimize``
+    calls); the table's schema is :mod:`whirlrom.config`'s.
 """
 
 from __future__ import annotations
 
 from .certify import BoxCertificate, SampledBox, certify_box, largest_certified_box, sample_box, vertex_set
-from .config import read_optimize_table, run_optimize
+from .config import run_optimize
 from .hub_family import HubDerivative, PerSpeedHubs, ScaledHub, hub_family, obeys_similarity
 from .optimize import MarginOptimum, Verification, optimize_margins, verify_design
 from .parameters import StructuralParameter, StructureDerivative, design_parameters, parameter
@@ -33,17 +36,19 @@ from .sensitivity import (
     speed_sensitivity,
     state_matrix_derivative,
 )
+from .settings import MarginSettings, margin_settings
 
 __all__ = [
     "BoxCertificate",
     "EigenSensitivity",
     "MarginOptimum",
+    "MarginSettings",
     "SampledBox",
     "Verification",
     "certify_box",
     "largest_certified_box",
+    "margin_settings",
     "optimize_margins",
-    "read_optimize_table",
     "run_optimize",
     "sample_box",
     "verify_design",

@@ -229,7 +229,7 @@ def vertex_set(case, box: Mapping, *, rotor_speed: float | None = None, hub=None
 
 def _speed(case, rotor_speed):
     if rotor_speed is None:
-        rotor_speed = getattr(case, "nominal_rotor_speed", None)
+        rotor_speed = case.nominal_rotor_speed
         if rotor_speed is None:
             raise ValueError("rotor_speed (rad/s) is required: the case has no nominal_rotor_speed")
     return v.real_scalar("rotor_speed", rotor_speed, low=0.0, low_open=True)

@@ -37,6 +37,7 @@ from .._threads import blas_confined
 from ..coupling.coupled_system import CoupledSystem
 from .hub_family import HubFamily, hub_family
 from .margins import MarginProblem, _fine_minimum, _rom_flutter_speed, _screen_starts
+from .settings import MarginSettings, margin_settings
 from .variables import DesignVariable, design_variables
 from .verification import Verification, _rate_of, verify_design
 
@@ -45,8 +46,10 @@ __all__ = [
     "DesignVariable",
     "MarginOptimum",
     "MarginProblem",
+    "MarginSettings",
     "Verification",
     "design_variables",
+    "margin_settings",
     "optimize_margins",
     "verify_design",
 ]
@@ -275,45 +278,6 @@ def _ks(g: np.ndarray, rho: float):
     return m - math.log(s) / rho, e / s
 
 
-def _objective_fn(objective, dvs: tuple[DesignVariable, ...], structure):
-    """(f(values), grad(values)) in physical units."""
-    names = [dv.name for dv in dvs]
-    if isinstance(objective, str):
-        v.choice("objective", objective, ("sum",))
-        return (lambda x: float(np.sum(x))), (lambda x: np.ones(len(names)))
-    if isinstance(objective, Mapping):
-        if not objective:
-            raise ValueError("objective weights must name at least one parameter")
-        w = np.zeros(len(names))
-        owner = {p: j for j, dv in enumerate(dvs) for p in dv.parameters}
-        for pname, weight in objective.items():
-            if pname not in owner:
-                raise ValueError(
-                    f"objective weight for {pname!r}, which no design variable sets (parameters: "
-                    f"{sorted(owner)})"
-                )
-            w[owner[pname]] += v.real_scalar(f"objective[{pname!r}]", weight)
-        return (lambda x: float(w @ x)), (lambda x: w.copy())
-    if callable(objective):
-
-        def f(x):
-            val, _ = objective(dict(zip(names, map(float, x), strict=True)))
-            return float(val)
-
-        def grad(x):
-            _, gr = objective(dict(zip(names, map(float, x), strict=True)))
-            missing = set(names) - set(gr)
-            if missing:
-                raise ValueError(f"the objective's gradient misses the variables {sorted(missing)}")
-            return np.array([float(gr[n]) for n in names])
-
-        return f, grad
-    raise TypeError(
-        "objective must be 'sum', a mapping of parameter weights, or a callable "
-        f"values -> (value, gradient mapping); got {objective!r}"
-    )
-
-
 def _run_ipopt(problem: MarginProblem, dvs, f_fn, grad_fn, x0, *, aggregation, ks_rho, ipopt_options):
     import casadi as ca
 
@@ -400,6 +364,7 @@ def optimize_margins(
     n_verify: int = 61,
     verify_margin_tol: float = 1e-4,
     verify_speed_rtol: float = 1e-3,
+    progress: bool = False,
 ) -> MarginOptimum:
     """Minimise an objective of structural parameters subject to stability margins.
 
@@ -476,6 +441,8 @@ def optimize_margins(
         Tolerance of the verification's least scaled margin (damping-ratio-like units).
     verify_speed_rtol : float
         Relative onset-speed tolerance of the verification.
+    progress : bool
+        Progress bar of the verification sweep (stderr).
 
     Returns
     -------
@@ -483,44 +450,37 @@ def optimize_margins(
         ``status`` ``'optimal'``, ``'infeasible'`` or ``'failed'`` (never an unflagged
         violation: ``max_violation`` and the verification are reported either way).
     """
-    from ..studies.case import WhirlCase
-
     t_start = time.perf_counter()
-    if not isinstance(case, WhirlCase):
-        raise TypeError(f"case must be a WhirlCase, got {type(case).__name__}")
-    dvs = design_variables(case.structure, variables, case.propeller)
-    f_fn, grad_fn = _objective_fn(objective, dvs, case.structure)
-    if max_operating_speed is None:
-        max_operating_speed = getattr(case, "nominal_rotor_speed", None)
-        if max_operating_speed is None:
-            raise ValueError("max_operating_speed (rad/s) is required: the case has no nominal_rotor_speed")
-    om_max = v.real_scalar("max_operating_speed", max_operating_speed, low=0.0, low_open=True)
-    margin = v.real_scalar("speed_margin", speed_margin, low=1.0)
-    upper = margin * om_max
-    if min_speed is None:
-        min_speed = case.rotor_speeds[0] if case.rotor_speeds else 0.25 * om_max
-    lo_speed = v.real_scalar("min_speed", min_speed, low=0.0, low_open=True, high=upper, high_open=True)
-    zmin = v.real_scalar("min_damping_ratio", min_damping_ratio, low=-1.0, high=1.0, high_open=True)
-    floor = None
-    floor_top = (
-        om_max
-        if floor_max_speed is None
-        else v.real_scalar("floor_max_speed", floor_max_speed, low=lo_speed, high=upper)
+    st = margin_settings(
+        case,
+        variables,
+        objective,
+        max_operating_speed=max_operating_speed,
+        speed_margin=speed_margin,
+        min_speed=min_speed,
+        min_damping_ratio=min_damping_ratio,
+        damping_floor_g=damping_floor_g,
+        floor_max_speed=floor_max_speed,
+        n_speeds=n_speeds,
+        n_modes=n_modes,
+        aggregation=aggregation,
+        ks_rho=ks_rho,
+        hub=hub,
+        max_exchanges=max_exchanges,
+        n_starts=n_starts,
+        seed=seed,
+        verify=verify,
+        n_verify=n_verify,
     )
-    if damping_floor_g is not None:
-        floor = 0.5 * v.real_scalar("damping_floor_g", damping_floor_g, low=0.0, high=2.0, high_open=True)
-    n_speeds = v.integer("n_speeds", n_speeds, low=2)
-    n_dofs = int(np.asarray(case.structure.M).shape[0])
-    k = 2 * n_dofs if n_modes is None else v.integer("n_modes", n_modes, low=1)
-    v.choice("aggregation", aggregation, ("none", "ks"))
-    rho = v.real_scalar("ks_rho", ks_rho, low=0.0, low_open=True)
-    max_exchanges = v.integer("max_exchanges", max_exchanges, low=0)
-    n_starts = v.integer("n_starts", n_starts, low=1)
-    seed = v.integer("seed", seed, low=0)
+    dvs, f_fn, grad_fn = st.variables, st.objective, st.gradient
+    upper, lo_speed, zmin = st.max_speed, st.min_speed, st.min_damping_ratio
+    floor, floor_top = st.floor, st.floor_max_speed
+    n_speeds, k, rho = st.n_speeds, st.n_modes, st.ks_rho
+    max_exchanges, n_starts, seed = st.max_exchanges, st.n_starts, st.seed
 
     if family is None:
         family = hub_family(case, hub, context=context, reference_speed=upper)
-    if n_modes is None:
+    if not st.n_modes_given:
         # every structural eigenvalue, but no more than the coupled system has (Im >= 0)
         lam0 = np.asarray(
             CoupledSystem(case.structure, family.at(upper), case.operating_point(upper)).eigenvalues
@@ -676,6 +636,7 @@ def optimize_margins(
             rate=rate,
             margin_tol=verify_margin_tol,
             speed_rtol=verify_speed_rtol,
+            progress=progress,
         )
         t_ver = time.perf_counter() - t1
     msg = "; ".join(f"solve {i}: {m}" for i, m in enumerate(messages))

@@ -73,6 +73,7 @@ def verify_design(
     rate: float | None = None,
     margin_tol: float = 1e-4,
     speed_rtol: float = 1e-3,
+    progress: bool = False,
 ) -> Verification:
     """Check a design with a dense sweep of the exact linearisation (independent of the ROM).
 
@@ -109,6 +110,8 @@ def verify_design(
         far inside the exact model's boundary).
     speed_rtol : float
         Relative tolerance of the onset speed against ``max_speed``.
+    progress : bool
+        Progress bar of the sweep (stderr).
 
     Returns
     -------
@@ -121,7 +124,7 @@ def verify_design(
     speeds = np.unique(np.append(speeds, max_speed))
     checked = case.replace(structure=structure)
     ctx = SweepContext(checked)
-    sweep = flutter_sweep(checked, method="exact", rotor_speeds=speeds, context=ctx)
+    sweep = flutter_sweep(checked, method="exact", rotor_speeds=speeds, context=ctx, progress=progress)
     if rate is None:
         rate = _rate_of(structure)
     req = np.full(speeds.size, float(min_damping_ratio))
