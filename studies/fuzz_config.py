@@ -86,6 +86,33 @@ method = "exact"
 x = { name = "pitch_frequency_hz", start = 3.0, stop = 6.0, num = 4 }
 y = { name = "yaw_frequency_hz", values = [3.0, 4.0] }
 rtol = 1e-8
+
+[optimize]
+objective = "sum"
+max_operating_rpm = 1200.0
+speed_margin = 1.15
+min_rpm = 300.0
+min_damping_ratio = 0.0
+damping_floor_g = 0.01
+floor_max_rpm = 1100.0
+n_speeds = 6
+n_modes = 4
+hub = "rom"
+aggregation = "none"
+ks_rho = 2000.0
+n_starts = 1
+seed = 0
+max_exchanges = 3
+verify = true
+n_verify = 11
+
+[optimize.variables.stiffness_pitch]
+lower = 1000.0
+upper = 100000.0
+initial = 30000.0
+
+[optimize.variables.stiffness_yaw]
+tied_to = "stiffness_pitch"
 """
 
 MODAL = """\
@@ -177,7 +204,7 @@ def file_cases() -> list[Case]:
             key_types[(t.path, k.name)] = k
     cases: list[Case] = []
     # --- names
-    for t in ("propeller", "operating_point", "model", "structure", "sweep", "map"):
+    for t in ("propeller", "operating_point", "model", "structure", "sweep", "map", "optimize"):
         for bad in _typo(t):
             cases.append(Case("name", f"table [{bad}]", BASE.replace(f"[{t}]\n", f"[{bad}]\n", 1), bad))
     cases.append(
