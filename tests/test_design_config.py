@@ -177,6 +177,45 @@ def test_bad_tables_name_the_key_file_and_line(old, new, error, words, line_patt
     assert info.value.line == line and msg.startswith(f"run.toml:{line}: [optimize]"), msg
 
 
+MODAL = """\
+reference = "rigid"
+
+[structure]
+kind = "modal"
+dofs = ["theta", "psi"]
+mass = [[40.0, 0.0], [0.0, 40.0]]
+stiffness = [[80000.0, 0.0], [0.0, 80000.0]]
+hub_shapes = [[0.0, 0.0], [0.0, 0.5], [-0.5, 0.0], [0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
+
+[optimize]
+n_speeds = 4
+
+[optimize.variables."stiffness[theta]"]
+lower = 1e4
+upper = 2e5
+
+[optimize.variables."stiffness[psi]"]
+tied_to = "stiffness[theta]"
+"""
+
+
+@pytest.mark.parametrize("old, new, words, line_pattern", [
+    ("upper = 2e5", "upper = 1e3", ['variables.stiffness[theta].upper', "empty bounds"], r"^upper = 1e3"),
+    ('"stiffness[psi]"]', '"stiffness[phi]"]', ["variables.stiffness[phi]", "'stiffness[psi]'"],
+     r'stiffness\[phi\]"\]$'),
+])
+def test_modal_parameters_are_quoted_keys_located_by_their_line(old, new, words, line_pattern):
+    cfg = parse_config(MODAL, "modal.toml")
+    assert cfg.optimize.arguments["variables"] == {
+        "stiffness[theta]": {"lower": 1e4, "upper": 2e5}, "stiffness[psi]": {"tied_to": "stiffness[theta]"}}
+    text = MODAL.replace(old, new)
+    with pytest.raises(ConfigError) as info:
+        parse_config(text, "modal.toml")
+    for w in words:
+        assert w in str(info.value), (w, str(info.value))
+    assert info.value.line == _line_of(text, line_pattern)
+
+
 def test_an_optimisation_of_a_propeller_of_its_own_needs_its_structure():
     own = TOML.replace('reference = "rigid"\n', """\
 [propeller]

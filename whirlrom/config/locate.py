@@ -13,8 +13,11 @@ import re
 
 __all__ = ["KeyLines"]
 
-_HEADER = re.compile(r"^\s*\[\s*([^\[\]]+?)\s*\]\s*(#.*)?$")
-_ARRAY_HEADER = re.compile(r"^\s*\[\[\s*([^\[\]]+?)\s*\]\]")
+# a header's name: bare characters or quoted segments (which may hold brackets, e.g. the
+# design parameter "stiffness[theta]" of a modal structure)
+_NAME = r"""((?:[^\[\]"']|"[^"]*"|'[^']*')+?)"""
+_HEADER = re.compile(rf"^\s*\[\s*{_NAME}\s*\]\s*(#.*)?$")
+_ARRAY_HEADER = re.compile(rf"^\s*\[\[\s*{_NAME}\s*\]\]")
 _BARE_OR_QUOTED = r'(?:[A-Za-z0-9_\-]+|"[^"]*"|\'[^\']*\')'
 _KEY = re.compile(rf"^\s*({_BARE_OR_QUOTED}(?:\s*\.\s*{_BARE_OR_QUOTED})*)\s*=")
 _INLINE_KEY = re.compile(rf"[{{,]\s*({_BARE_OR_QUOTED}(?:\s*\.\s*{_BARE_OR_QUOTED})*)\s*=")
