@@ -19,7 +19,7 @@ __all__ = ["RigidBlade", "FlapBlade", "Propeller", "OperatingPoint"]
 
 
 def _per_strip(name: str, value, n_strips: int, *, positive: bool) -> tuple[float, ...]:
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    arr = np.atleast_1d(v.real_array(name, value, finite=False))
     if arr.ndim != 1 or arr.size not in (1, n_strips):
         raise ValueError(
             f"{name} must be a scalar or have one value per strip ({n_strips}), got shape {arr.shape}"

@@ -217,6 +217,7 @@ def case(
     from .studies.case import WhirlCase
 
     aero = aero_model(aero)
+    n_speeds = v.integer("n_speeds", n_speeds, low=2)
     return WhirlCase(
         propeller=propeller(blade, incidence_deg=incidence_deg, flap_frequency_hz=flap_frequency_hz),
         structure=pylon(blade),

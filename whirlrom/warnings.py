@@ -8,6 +8,7 @@ __all__ = [
     "FitWarning",
     "StabilityWarning",
     "AssumptionWarning",
+    "ConditioningWarning",
 ]
 
 
@@ -29,3 +30,8 @@ class StabilityWarning(WhirlromWarning):
 
 class AssumptionWarning(WhirlromWarning):
     """A modelling assumption of the method does not hold (e.g. N < 3 blades)."""
+
+
+class ConditioningWarning(WhirlromWarning):
+    """A matrix is so ill-conditioned that results lose many significant digits (e.g. a mass
+    matrix with a condition number above 1e8)."""

@@ -308,6 +308,13 @@ class Pulse:
                 f"duration = {self.duration!r} s must exceed the pulse itself, which ends at "
                 f"{self.pulse_end:.6g} s (give a longer record, or None for automatic)"
             )
+        if self.duration is None and self.max_duration < self.min_record + self.step:
+            raise ValueError(
+                f"max_duration = {self.max_duration!r} s is shorter than the shortest automatic record "
+                f"of this pulse, {self.min_record + self.step:.6g} s (the pulse ends at "
+                f"{self.pulse_end:.6g} s; the last {2 * _TAIL_FRACTION:.0%} of the record are the decay "
+                "check): raise max_duration, or shorten the pulse (a higher f_max_hz or a smaller width)"
+            )
 
     # ---- derived quantities ------------------------------------------------------------
     def default_omega(self) -> np.ndarray:
@@ -350,6 +357,12 @@ class Pulse:
         if self.shape == "gaussian":
             return 2.0 * self.pulse_start
         return self.pulse_start + w + _COS_EDGE_SIGMAS * _COS_EDGE_FRACTION * w
+
+    @property
+    def min_record(self) -> float:
+        """Shortest automatic record, s: the pulse plus two tail windows (the last 20 % of the
+        record), ``pulse_end / 0.8``."""
+        return self.pulse_end / (1.0 - 2.0 * _TAIL_FRACTION)
 
     def shape_function(self, t):
         """Unit-peak pulse shape ``g(t)`` as a CasADi expression.
@@ -608,8 +621,10 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
     else:
         T = pulse.pulse_end + _FALLBACK_DECAY_TIME
     if fixed is None:
-        T = min(max(T, t_min), max(pulse.max_duration, t_min))
+        T = min(max(T, t_min), pulse.max_duration)
     n = int(math.ceil(T / dt - 1e-9)) + 1
+    if fixed is None:
+        n = min(n, int(math.floor(pulse.max_duration / dt + 1e-9)) + 1)  # never beyond max_duration
     atol = pulse.atol_factor * amplitude
     label = f"pulse on {dof} (amplitude {amplitude:.3g})"
 
@@ -642,7 +657,10 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
                 break
             dT = t[-1]
         dT = min(dT, pulse.max_duration - t[-1])
-        m = max(int(math.ceil(dT / dt - 1e-9)), 1)
+        m = min(max(int(math.ceil(dT / dt - 1e-9)), 1),
+                int(math.floor((pulse.max_duration - t[-1]) / dt + 1e-9)))
+        if m < 1:
+            break  # max_duration reached (to within one step)
         n0 = t.size - 1
         t_new = (n0 + np.arange(m + 1)) * dt
         res = run(1.0, t_new, x0=x_last)
@@ -727,11 +745,13 @@ def check_band(pulse: Pulse, omega: np.ndarray) -> float:
             "raise f_max_hz or samples_per_period (or lower time_step)"
         )
     a = pulse.exponential_window
-    t = np.arange(int(math.ceil(pulse.pulse_end / dt)) + 1) * dt
-    ts = ca.SX.sym("t")
-    g = np.asarray(ca.Function("g", [ts], [pulse.shape_function(ts)]).map(t.size)(t[None, :])).ravel()
+    g = _pulse_samples(pulse)
     U = np.abs(laplace_samples(g, dt, a + 1j * omega))
     U0 = abs(laplace_samples(g, dt, np.array([a]))[0])
+    if a > 0:
+        from .window import check_window  # what the record supports (its own module)
+
+        check_window(pulse, omega, samples=g)
     ratio = U / max(U.max(), U0)
     k = int(np.argmin(ratio))
     if ratio[k] < _U_ZERO:
@@ -748,9 +768,17 @@ def check_band(pulse: Pulse, omega: np.ndarray) -> float:
             f"({first / (2 * math.pi):.4g} Hz) |U| falls to {ratio[low].min():.2e} of its peak "
             f"(below min_input_ratio = {pulse.min_input_ratio:g}); errors there are amplified by "
             f"the inverse ratio. Raise f_max_hz (now {pulse.f_max_hz:g} Hz) to cover the grid",
-            IdentificationWarning, stacklevel=4,
+            IdentificationWarning, stacklevel=v.user_stacklevel(),
         )
     return float(ratio.min())
+
+
+def _pulse_samples(pulse: Pulse) -> np.ndarray:
+    """Unit-peak pulse ``g(t_n)`` on the output grid up to the pulse end."""
+    dt = pulse.step
+    t = np.arange(int(math.ceil(pulse.pulse_end / dt)) + 1) * dt
+    ts = ca.SX.sym("t")
+    return np.asarray(ca.Function("g", [ts], [pulse.shape_function(ts)]).map(t.size)(t[None, :])).ravel()
 
 
 def pulse_columns(model, op, pulse: Pulse, dofs, omega, *, decay_rate: float | None = None,
@@ -814,7 +842,7 @@ def _warn_leakage(pulse: Pulse, rec: PulseRecord, decay_rate):
     a = pulse.exponential_window
     if pulse.duration is not None:
         advice = "give a longer duration (or duration=None for the automatic record length)"
-    elif rec.duration >= pulse.max_duration * (1 - 1e-9):
+    elif rec.duration >= pulse.max_duration - pulse.step * (1 + 1e-9):
         advice = f"raise max_duration (now {pulse.max_duration:g} s)"
     else:
         advice = "the response is not decaying"

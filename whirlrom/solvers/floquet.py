@@ -79,7 +79,13 @@ def floquet_analysis(
         multi-blade blade states) and ``state_names``.
     """
     from ..coupling.coupled_system import label_modes, participation, whirl_ratio
+    from ..propeller import OperatingPoint
 
+    if not isinstance(op, OperatingPoint):
+        raise TypeError(f"op must be a whirlrom.OperatingPoint, got {type(op).__name__}")
+    # a NaN tolerance makes the integrator's step control loop forever
+    rtol = v.real_scalar("rtol", rtol, low=0.0, low_open=True, high=1e-3)
+    atol = v.real_scalar("atol", atol, low=0.0, low_open=True)
     if op.rotor_speed <= 0:
         raise ValueError(
             f"op.rotor_speed must be > 0 for Floquet analysis (period 2 pi/Omega), got {op.rotor_speed}"

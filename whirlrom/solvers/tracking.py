@@ -37,6 +37,16 @@ def _as_columns(name: str, a) -> np.ndarray:
     return arr.astype(complex)
 
 
+def _step_eigenvalues(eigenvalues, s: int) -> np.ndarray:
+    lam = np.atleast_1d(v.real_array(f"eigenvalues[{s}]", eigenvalues[s], dtype=complex, finite=False))
+    if lam.ndim != 1:
+        raise ValueError(f"eigenvalues[{s}] must be 1-D (the eigenvalues of step {s}), got shape {lam.shape}")
+    if not np.all(np.isfinite(lam)):
+        raise ValueError(f"eigenvalues[{s}] contains non-finite values (NaN or inf) at index "
+                         f"{int(np.flatnonzero(~np.isfinite(lam))[0])}; drop lost modes before tracking")
+    return lam
+
+
 def mac(phi, psi) -> np.ndarray:
     """Modal assurance criterion between every column of ``phi`` and every column of ``psi``.
 
@@ -198,7 +208,7 @@ def track_modes(eigenvalues: Sequence, shapes: Sequence | None = None, *,
         raise ValueError("eigenvalues must contain at least one step")
     if shapes is not None and len(shapes) != n_steps:
         raise ValueError(f"shapes must have one entry per step ({n_steps}), got {len(shapes)}")
-    lam0 = np.atleast_1d(np.asarray(eigenvalues[0], complex))
+    lam0 = _step_eigenvalues(eigenvalues, 0)
     sel = np.arange(lam0.size) if modes is None else np.asarray(modes, int)
     if sel.ndim != 1 or sel.size == 0 or sel.min() < 0 or sel.max() >= lam0.size:
         raise ValueError(f"modes must be indices into the {lam0.size} eigenvalues of step 0, "
@@ -215,7 +225,7 @@ def track_modes(eigenvalues: Sequence, shapes: Sequence | None = None, *,
         vec_out = np.empty((n_steps, V0.shape[0], k), complex)
         vec_out[0] = V0[:, sel]
     for s in range(1, n_steps):
-        lam = np.atleast_1d(np.asarray(eigenvalues[s], complex))
+        lam = _step_eigenvalues(eigenvalues, s)
         ref = lam_out[s - 1]
         if predict and s >= 2:
             ref = 2.0 * lam_out[s - 1] - lam_out[s - 2]

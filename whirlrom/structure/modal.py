@@ -14,6 +14,7 @@ and replaces it by an equivalent viscous damping (see ``CoupledSystem``).
 from __future__ import annotations
 
 import logging
+import math
 import warnings
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
@@ -22,7 +23,7 @@ import numpy as np
 
 from .. import _validation as v
 from ..labels import HUB_DOFS
-from ..warnings import AssumptionWarning
+from ..warnings import AssumptionWarning, ConditioningWarning
 
 __all__ = ["ModalStructure", "Structure", "check_structure", "equivalent_viscous_damping"]
 
@@ -32,6 +33,9 @@ logger = logging.getLogger(__name__)
 # element code or by hand in double precision are symmetric to ~1e-14 of their norm; 1e-10
 # leaves room for round-off in the user's assembly while catching real asymmetry.
 _SYM_RTOL = 1e-10
+# Condition number of a mass matrix above which results are warned about: M^-1 K then loses
+# half of the 16 significant digits of double precision (1e-8 relative accuracy is left).
+_MASS_COND_WARN = 1e8
 
 
 @runtime_checkable
@@ -83,8 +87,16 @@ _REQUIRED = ("M", "K", "Phi", "D", "dofs")
 
 
 def check_structure(structure, name: str = "structure") -> None:
-    """Raise TypeError unless ``structure`` provides what the :class:`Structure` protocol
-    requires of a coupled structure: ``M``, ``D(rotor_speed)``, ``K``, ``Phi`` and ``dofs``.
+    """Raise unless ``structure`` provides what the :class:`Structure` protocol requires of a
+    coupled structure: ``M``, ``D(rotor_speed)``, ``K``, ``Phi`` and ``dofs``, with valid
+    values.
+
+    The values are checked as :class:`ModalStructure` checks its arguments, so that a user's
+    own structure class is held to the same rules: ``M`` real, finite and symmetric positive
+    definite (a :class:`~whirlrom.warnings.ConditioningWarning` when ill-conditioned), ``K``
+    real, finite, symmetric positive semi-definite, ``Phi`` real and finite of shape (6, n),
+    ``D(0)`` real and finite of shape (n, n), ``n`` distinct ``dofs`` and a real
+    ``structural_damping >= 0`` when present.
 
     Parameters
     ----------
@@ -96,7 +108,10 @@ def check_structure(structure, name: str = "structure") -> None:
     Raises
     ------
     TypeError
-        Naming the first missing attribute and the type of ``structure``.
+        Naming the first missing attribute and the type of ``structure``, or a complex or
+        non-numeric matrix (``<name>.M`` ...).
+    ValueError
+        A matrix with NaN/inf, of the wrong shape, or without the definiteness above.
     """
     for attr in _REQUIRED:
         if not hasattr(structure, attr):
@@ -104,6 +119,25 @@ def check_structure(structure, name: str = "structure") -> None:
                 f"{name} must provide {attr!r} (M, D(rotor_speed), K, Phi and dofs: Pylon2DOF, "
                 f"ModalStructure or the Structure protocol), got {type(structure).__name__}"
             )
+    if isinstance(structure, _checked_types()):
+        return  # validated by their constructors
+    M = v.real_array(f"{name}.M", structure.M, ndim=2)
+    n = M.shape[0]
+    if M.shape != (n, n) or n == 0:
+        raise ValueError(f"{name}.M must be square (n, n) with n >= 1, got shape {M.shape}")
+    K = v.real_array(f"{name}.K", structure.K, shape=(n, n))
+    Phi = v.real_array(f"{name}.Phi", structure.Phi, ndim=2)
+    check_phi(Phi, n, f"{name}.Phi")
+    if not callable(structure.D):
+        raise TypeError(f"{name}.D must be a method D(rotor_speed) returning the (n, n) damping matrix, "
+                        f"got {type(structure.D).__name__}")
+    v.real_array(f"{name}.D(0)", structure.D(0.0), shape=(n, n))
+    dofs = structure.dofs
+    if isinstance(dofs, str) or len(tuple(dofs)) != n or len(set(dofs)) != n:
+        raise ValueError(f"{name}.dofs must be {n} distinct names (one per row of M), got {dofs!r}")
+    v.real_scalar(f"{name}.structural_damping", getattr(structure, "structural_damping", 0.0), low=0.0)
+    check_mass(M, f"{name}.M")
+    check_stiffness(K, f"{name}.K")
 
 
 def _check_symmetric(A: np.ndarray, name: str, advice: str = "") -> None:
@@ -118,16 +152,27 @@ def _check_symmetric(A: np.ndarray, name: str, advice: str = "") -> None:
 
 
 def check_mass(M: np.ndarray, name: str = "M") -> None:
-    """Raise ValueError unless ``M`` is symmetric positive definite."""
+    """Raise ValueError unless ``M`` is symmetric positive definite; warn
+    (:class:`~whirlrom.warnings.ConditioningWarning`) when its condition number exceeds
+    1e8."""
     _check_symmetric(M, name)
-    try:
-        np.linalg.cholesky(0.5 * (M + M.T))
-    except np.linalg.LinAlgError:
-        lam = np.linalg.eigvalsh(0.5 * (M + M.T))
+    lam = np.linalg.eigvalsh(0.5 * (M + M.T))
+    # eigvalsh is accurate to ~eps * max|lam|: a smallest eigenvalue below that is zero
+    tiny = 16 * np.finfo(float).eps * max(float(np.max(np.abs(lam))), np.finfo(float).tiny)
+    if lam.min() <= tiny:
         raise ValueError(
             f"{name} must be positive definite (every mode must carry mass); its smallest "
             f"eigenvalue is {lam.min():.6e}, valid range > 0"
-        ) from None
+        )
+    cond = float(lam.max() / lam.min())
+    if cond > _MASS_COND_WARN:
+        warnings.warn(
+            f"{name} is ill-conditioned (condition number {cond:.3e} > {_MASS_COND_WARN:.0e}, eigenvalues "
+            f"from {lam.min():.3e} to {lam.max():.3e}): the coupled eigenproblem loses about "
+            f"{math.log10(cond):.0f} of the 16 significant digits. Check the units of the coordinates, "
+            "or mass-normalise the modes",
+            ConditioningWarning, stacklevel=3,
+        )
 
 
 def check_stiffness(K: np.ndarray, name: str = "K") -> None:
@@ -234,8 +279,11 @@ class ModalStructure:
         n = M.shape[0]
         if M.shape != (n, n) or n == 0:
             raise ValueError(f"M must be square (n, n) with n >= 1, got shape {M.shape}")
-        D = v.real_array("D", D, shape=(n, n))
-        K = v.real_array("K", K, shape=(n, n))
+        D = v.real_array("D", D)
+        K = v.real_array("K", K)
+        for name, arr in (("D", D), ("K", K)):
+            if arr.shape != (n, n):
+                raise ValueError(f"{name} must have shape {(n, n)} (that of M), got {arr.shape}")
         Phi_hub = v.real_array("Phi_hub", Phi_hub, ndim=2)
         check_phi(Phi_hub, n, "Phi_hub")
         check_mass(M, "M")
@@ -323,3 +371,9 @@ class ModalStructure:
         return (f"ModalStructure(n_dofs={self.n_dofs}, dofs={self.dofs}, "
                 f"gyro={'yes' if self.gyro is not None else 'no'}, "
                 f"structural_damping={self.structural_damping})")
+
+
+def _checked_types():
+    from .pylon import Pylon2DOF
+
+    return (ModalStructure, Pylon2DOF)

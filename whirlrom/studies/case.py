@@ -7,6 +7,7 @@ can derive new cases with :meth:`WhirlCase.replace`.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -74,16 +75,39 @@ class WhirlCase:
             self, "advance_ratio", v.real_scalar("advance_ratio", self.advance_ratio, low=0.0, low_open=True)
         )
         object.__setattr__(self, "density", v.real_scalar("density", self.density, low=0.0))
-        speeds = tuple(float(x) for x in np.atleast_1d(np.asarray(self.rotor_speeds, float)))
-        if speeds and (min(speeds) <= 0 or np.any(np.diff(speeds) <= 0) or not np.all(np.isfinite(speeds))):
-            raise ValueError(f"rotor_speeds must be positive and strictly increasing (rad/s), got {speeds}")
+        raw = self.rotor_speeds
+        if raw is None or (not isinstance(raw, str | bytes) and np.size(raw) == 0):
+            speeds = ()
+        else:
+            speeds = tuple(float(x) for x in v.increasing_array(
+                "rotor_speeds", raw, low=0.0, low_open=True, units="rad/s"))
         object.__setattr__(self, "rotor_speeds", speeds)
         object.__setattr__(self, "band_hz", v.real_scalar("band_hz", self.band_hz, low=0.0, low_open=True))
         object.__setattr__(self, "n_frequencies", v.integer("n_frequencies", self.n_frequencies, low=16))
-        if isinstance(self.fit_options, dict):
-            object.__setattr__(self, "fit_options", tuple(sorted(self.fit_options.items())))
+        if self.excitation is not None:
+            from ..identification import Pulse
+
+            if not isinstance(self.excitation, Pulse):
+                raise TypeError("excitation must be a whirlrom.Pulse or None (default "
+                                f"Pulse(f_max_hz=band_hz)), got {self.excitation!r} "
+                                f"({type(self.excitation).__name__})")
+        opts = self.fit_options
+        if isinstance(opts, Mapping):
+            opts = tuple(sorted(opts.items()))
+        try:
+            opts = tuple((k, val) for k, val in opts)
+        except (TypeError, ValueError):
+            raise TypeError(f"fit_options must be a mapping of fit_rom keyword arguments (or their sorted "
+                            f"(name, value) pairs), got {self.fit_options!r}") from None
+        bad = [k for k, _ in opts if not isinstance(k, str)]
+        if bad:
+            raise TypeError(f"fit_options: keys must be fit_rom argument names (str), got {bad!r}")
+        object.__setattr__(self, "fit_options", opts)
         if self.identified_dofs is not None:
-            object.__setattr__(self, "identified_dofs", tuple(self.identified_dofs))
+            from ..labels import HUB_DOFS
+
+            object.__setattr__(self, "identified_dofs",
+                               v.label_tuple("identified_dofs", self.identified_dofs, HUB_DOFS))
 
     def operating_point(self, rotor_speed: float) -> OperatingPoint:
         """Point of the constant-advance-ratio line at ``rotor_speed``.
@@ -106,7 +130,8 @@ class WhirlCase:
         rotor_speed : float or array_like
             Rotor speed(s) Omega, rad/s; the result has the same shape.
         """
-        return self.advance_ratio * np.asarray(rotor_speed, float) * self.propeller.tip_radius
+        om = v.real_array("rotor_speed", rotor_speed)
+        return self.advance_ratio * om * self.propeller.tip_radius
 
     @property
     def omega(self) -> np.ndarray:

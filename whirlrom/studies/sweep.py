@@ -36,6 +36,7 @@ import math
 import time
 import warnings
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -507,13 +508,17 @@ def flutter_sweep(
     FlutterSweep
         A failing point is reported in ``failures`` and the rest of the sweep is kept.
     """
+    if not isinstance(case, WhirlCase):
+        raise TypeError(f"case must be a whirlrom.WhirlCase, got {type(case).__name__}")
     entry = get_method(method)
     ctx = context if context is not None else SweepContext(case)
     if ctx.case is not case:
         raise ValueError("context belongs to another case")
-    speeds = np.asarray(case.rotor_speeds if rotor_speeds is None else rotor_speeds, float)
-    if speeds.ndim != 1 or speeds.size < 2 or np.any(np.diff(speeds) <= 0) or np.any(speeds <= 0):
-        raise ValueError(f"rotor_speeds must be >= 2 positive increasing values (rad/s), got {speeds}")
+    if options is not None and not isinstance(options, Mapping):
+        raise TypeError(f"options must be a mapping of the {method} solver's keyword arguments or None, "
+                        f"got {options!r} ({type(options).__name__})")
+    speeds = v.increasing_array("rotor_speeds", case.rotor_speeds if rotor_speeds is None else rotor_speeds,
+                                low=0.0, low_open=True, min_size=2, units="rad/s")
     damping_max = v.real_scalar("damping_max", damping_max, low=0.0)
     if flutter_rtol is None:
         flutter_rtol = entry.flutter_rtol
