@@ -448,19 +448,28 @@ class FlapBlade(BladeModel):
         return float(states["beta"])
 
     # ---- mode names ---------------------------------------------------------------------
-    def name_modes(self, labels, eigenvalues, participation, shapes, state_names, offset: int):
-        """Rename coupled ``'propeller'`` modes dominated by the multi-blade flap states.
+    def name_modes(self, labels, eigenvalues, participation, shapes, state_names, offset: int, *,
+                   damping_max: float = 0.25):
+        """Rename lightly damped coupled ``'propeller'`` modes dominated by multi-blade flap states.
 
-        - ``'collective flap'``: ``beta_0`` (and its rate) dominate;
-        - ``'regressive flap'`` / ``'progressive flap'``: the cyclic flap ``(beta_1c, beta_1s)``
-          whirls against / with the rotor. A cyclic mode whose blades share a phase pattern
-          ``beta_k = cos(w_beta t + e 2 pi k / N)`` has the fixed-frame frequency
-          ``w_beta - e Omega`` and a tip-path plane turning backward for ``e = +1`` (the
-          low-frequency, regressive mode when ``w_beta > Omega``) and forward for ``e = -1``
-          (the progressive mode at ``w_beta + Omega``).
+        The flap states are grouped by multi-blade coordinate: ``beta_0`` (and its rate)
+        ``'collective flap'``, ``beta_d`` ``'differential flap'`` (even N), ``beta_kc, beta_ks``
+        with ``k >= 2`` ``'reactionless flap'`` (like the differential mode they load neither
+        the hub forces nor the hub moments), and the cyclic ``(beta_1c, beta_1s)``:
+        ``'regressive flap'`` / ``'progressive flap'`` when the tip-path plane whirls against /
+        with the rotor. A cyclic mode whose blades share a phase pattern
+        ``beta_k = cos(w_beta t + e 2 pi k / N)`` has the fixed-frame frequency
+        ``w_beta - e Omega`` and a tip-path plane turning backward for ``e = +1`` (the
+        low-frequency, regressive mode when ``w_beta > Omega``) and forward for ``e = -1`` (the
+        progressive mode at ``w_beta + Omega``).
 
-        A mode is renamed when the flap states hold at least half of its participation and it
-        oscillates.
+        A mode is renamed when one group holds at least half of its participation, it
+        oscillates and its damping ratio is below ``damping_max``. Modes with the same
+        eigenvalue (the collective and differential modes of a 4-blade rotor coincide) are
+        given distinct groups by a one-to-one assignment, since any combination of their
+        eigenvectors is an eigenvector. The coupling applies this rule only to modes the
+        structure does not see (:mod:`whirlrom.coupling.mode_names`); the others are named by
+        :meth:`name_modes_by_hub_motion`, as for methods without blade states.
 
         Parameters
         ----------
@@ -476,32 +485,55 @@ class FlapBlade(BladeModel):
             Names of the propeller's multi-blade states, which start at row ``offset``.
         offset : int
             Row of the first propeller state in ``participation`` and ``shapes``.
+        damping_max : float
+            Modes at or above this damping ratio keep their name (dimensionless).
 
         Returns
         -------
         tuple of str
             The new labels (k); the arguments are not modified.
         """
+        from scipy.optimize import linear_sum_assignment
+
         rows = {name: offset + i for i, name in enumerate(state_names)}
-        if "beta_1c" not in rows and "beta_0" not in rows:
+        groups: dict[str, list[int]] = {}
+        for name, row in rows.items():
+            for prefix in ("beta_dot_", "beta_"):
+                if name.startswith(prefix):
+                    coord = name[len(prefix):]
+                    k = coord[:-1] if coord[-1:] in ("c", "s") else coord
+                    group = {"0": "collective flap", "d": "differential flap", "1": "cyclic"}.get(
+                        k, "reactionless flap" if k.isdigit() else None)
+                    if group is not None:
+                        groups.setdefault(group, []).append(row)
+                    break
+        if not groups:
             return tuple(labels)
         P = np.asarray(participation)
-        cyc = [rows[n] for n in ("beta_1c", "beta_1s", "beta_dot_1c", "beta_dot_1s") if n in rows]
-        col = [rows[n] for n in ("beta_0", "beta_dot_0") if n in rows]
-        out = list(labels)
         lam = np.asarray(eigenvalues, complex)
-        for j, lab in enumerate(labels):
-            if lab != "propeller":
+        zeta = _eigen.damping_ratio(lam)
+        names = list(groups)
+        cand = [j for j, lab in enumerate(labels)
+                if lab == "propeller" and lam[j].imag != 0 and zeta[j] < damping_max]
+        out = list(labels)
+        done: set[int] = set()
+        for j in cand:
+            if j in done:
                 continue
-            s_cyc = float(P[cyc, j].sum()) if cyc else 0.0
-            s_col = float(P[col, j].sum()) if col else 0.0
-            if max(s_cyc, s_col) < 0.5 or lam[j].imag == 0:
-                continue
-            if s_col >= s_cyc:
-                out[j] = "collective flap"
-            else:
-                ratio = _eigen.whirl_ratio(shapes[rows["beta_1c"], j], shapes[rows["beta_1s"], j], lam[j])
-                out[j] = "progressive flap" if float(ratio) > 0 else "regressive flap"
+            # modes with (numerically) the same eigenvalue share one eigenspace
+            cluster = [i for i in cand if i not in done
+                       and abs(lam[i] - lam[j]) <= 1e-8 * max(abs(lam[j]), 1.0)]
+            done.update(cluster)
+            share = _cluster_shares(P, np.asarray(shapes), cluster, [groups[g] for g in names])
+            mode_i, group_i = linear_sum_assignment(-share)
+            for a, b in zip(mode_i, group_i, strict=True):
+                i, g = cluster[a], names[b]
+                if share[a, b] < 0.5:
+                    continue
+                if g == "cyclic":
+                    ratio = _eigen.whirl_ratio(shapes[rows["beta_1c"], i], shapes[rows["beta_1s"], i], lam[i])
+                    g = "progressive flap" if float(ratio) > 0 else "regressive flap"
+                out[i] = g
         return tuple(out)
 
     def name_modes_by_hub_motion(
@@ -552,6 +584,34 @@ class FlapBlade(BladeModel):
                 elif ratio[i] >= 0.05:
                     out[i] = "progressive flap"
         return tuple(out)
+
+
+def _cluster_shares(P: np.ndarray, shapes: np.ndarray, cluster: list[int],
+                    groups: list[list[int]]) -> np.ndarray:
+    """Share of each state group in each mode of a cluster of equal eigenvalues, (k, n_groups).
+
+    One mode: its participation factors. Several: the eigenvectors of a repeated eigenvalue
+    are any basis of its eigenspace (LAPACK may return half-and-half mixtures of, say, the
+    collective and the differential flap mode), so the basis is first rotated to the one that
+    separates the groups best (eigenvectors of the groups' weighted Gram matrix in the metric
+    of their total), and the shares are the rotated vectors' energies in each group.
+    """
+    import scipy.linalg
+
+    if len(cluster) == 1:
+        return np.array([[P[g, cluster[0]].sum() for g in groups]])
+    rows = [r for g in groups for r in g]
+    V = shapes[np.ix_(rows, cluster)]
+    pos = np.cumsum([0] + [len(g) for g in groups])
+    gram = [V[a:b].conj().T @ V[a:b] for a, b in zip(pos[:-1], pos[1:], strict=True)]
+    total = sum(gram)
+    try:
+        _, X = scipy.linalg.eigh(sum((k + 1.0) * G for k, G in enumerate(gram)), total)
+    except np.linalg.LinAlgError:  # no flap content in some direction: the plain factors
+        return np.array([[P[g, i].sum() for g in groups] for i in cluster])
+    R = V @ X
+    energy = np.array([np.sum(np.abs(R[a:b]) ** 2, axis=0) for a, b in zip(pos[:-1], pos[1:], strict=True)]).T
+    return energy / np.maximum(energy.sum(axis=1, keepdims=True), np.finfo(float).tiny)
 
 
 BLADE_KINDS: dict[str, type[BladeModel]] = {"rigid": RigidBlade, "flap": FlapBlade}

@@ -41,6 +41,7 @@ from ..modes import Modes
 from ..propeller import OperatingPoint
 from ..structure.modal import check_structure, equivalent_viscous_damping
 from ..warnings import AssumptionWarning
+from . import mode_names
 
 __all__ = [
     "CoupledSystem", "HubConnection", "connect_hub", "resolve_hub_model",
@@ -53,11 +54,6 @@ LOAD_OF_DOF: dict[str, str] = dict(zip(HUB_DOFS, HUB_LOADS, strict=True))
 """Work-conjugate hub load of each hub DOF (x<->Fx, y<->Fy, z<->Fz, phi<->Mx, theta<->My,
 psi<->Mz)."""
 DOF_OF_LOAD: dict[str, str] = {load: dof for dof, load in LOAD_OF_DOF.items()}
-
-# A structural mode whose |whirl ratio| is below this is called planar and labelled by its
-# dominant DOF instead of a whirl sense (a perfectly circular whirl has |ratio| = 1, a planar
-# oscillation 0; 0.05 only rejects round-off and nearly planar motion).
-_WHIRL_MIN = 0.05
 
 
 @dataclass(frozen=True, eq=False)
@@ -230,42 +226,6 @@ def participation(V: np.ndarray) -> np.ndarray:
     return P / np.maximum(P.sum(axis=0, keepdims=True), np.finfo(float).tiny)
 
 
-def label_modes(eigenvalues, P, dofs, hub_rotation, *, whirl_labels: bool) -> tuple[str, ...]:
-    """Mode names by the rule of :class:`CoupledSystem` (see its notes).
-
-    Parameters
-    ----------
-    eigenvalues : ndarray, complex, shape (k,)
-    P : ndarray, shape (N, k)
-        Normalised participation factors; rows ``0..n-1`` are ``q``, ``n..2n-1`` are ``q'``,
-        the rest are propeller states.
-    dofs : tuple of str
-        Structural DOF names (``n``).
-    hub_rotation : ndarray, complex, shape (2, k)
-        Hub ``(theta, psi)`` of each mode shape.
-    whirl_labels : bool
-        Name oscillatory structural modes by their whirl sense.
-    """
-    lam = np.asarray(eigenvalues, complex)
-    n = len(dofs)
-    share = P[:2 * n].sum(axis=0)
-    dof_share = P[:n] + P[n:2 * n]
-    ratio = whirl_ratio(hub_rotation[0], hub_rotation[1], lam)
-    scale = max(float(np.max(np.abs(lam))) if lam.size else 0.0, 1.0)
-    labels = []
-    for i, li in enumerate(lam):
-        if share[i] < 0.5:
-            labels.append("propeller")
-            continue
-        aperiodic = abs(li.imag) <= 1e-12 * scale
-        if whirl_labels and not aperiodic and abs(ratio[i]) >= _WHIRL_MIN:
-            labels.append("forward whirl" if ratio[i] > 0 else "backward whirl")
-            continue
-        name = dofs[int(np.argmax(dof_share[:, i]))]
-        labels.append(f"{name} (aperiodic)" if aperiodic else name)
-    return tuple(labels)
-
-
 @dataclass(frozen=True, eq=False)
 class CoupledSystem(_eigen.EigenvalueMeasures):
     """A structure coupled with a linear propeller hub model at one operating point.
@@ -302,25 +262,27 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
     Eigen-solutions are computed on first use and cached (the object is immutable; every
     array it returns is read-only).
 
-    Mode labels (:attr:`mode_labels`), applied to every eigenvalue:
+    Mode labels (:attr:`mode_labels`), applied to every eigenvalue, follow the rule every
+    method shares (:mod:`whirlrom.coupling.mode_names`), on the realisation-independent
+    :attr:`structural_share` ``sigma`` of each mode:
 
-    * ``'propeller'`` when the structural states (q, q') hold less than half of the mode's
-      participation factors ``|v_k w_k|`` (right eigenvector ``v``, left eigenvector ``w``
-      from ``V^-1``; invariant to the scaling of the propeller states);
-    * for structures with ``whirl_labels = True`` (``Pylon2DOF``), oscillatory modes are
-      ``'backward whirl'`` / ``'forward whirl'`` by the sign of :func:`whirl_ratio` of the hub
-      rotation part ``(theta, psi) = Phi[4:6] q`` of the eigenvector, relative to the rotor
-      spin about +x, when ``|ratio| >= 0.05``;
-    * otherwise the name of the dominant structural DOF (largest participation of ``q_i`` and
-      ``q_i'``), with the suffix ``' (aperiodic)'`` for real eigenvalues;
-    * then the hub model's ``mode_namer`` (when it has one that is not None) renames modes
-      from their state content: ``namer.name_modes(labels, eigenvalues, participation,
-      shapes, state_names, offset)`` with the labels above (N), the eigenvalues (N), the
-      participation factors (N, N) and right eigenvectors (N, N) of all coupled states
-      (rows ``q``, ``q'``, then the hub model's states), ``state_names`` = ``hub.states`` and
-      ``offset = 2 n_dofs`` (the row of the first hub-model state); it returns the N new
-      labels. The exact linearised propeller names its flap modes this way
-      (:meth:`whirlrom.blades.BladeModel.name_modes`).
+    * ``|sigma| < 1e-5`` (the structure does not see the mode) or ``Re sigma < 0.5``:
+      ``'propeller'``;
+    * otherwise, for structures with ``whirl_labels = True`` (``Pylon2DOF``), oscillatory modes
+      are ``'backward whirl'`` / ``'forward whirl'`` by the sign of :func:`whirl_ratio` of the
+      hub rotation part ``(theta, psi) = Phi[4:6] q`` of the eigenvector, relative to the rotor
+      spin about +x, when ``|ratio| >= 0.05``; else the name of the DOF with the largest share,
+      with the suffix ``' (aperiodic)'`` for real eigenvalues;
+    * then the hub model's ``mode_namer`` (when it has one that is not None) names propeller
+      modes: its ``name_modes_by_hub_motion(labels, eigenvalues, hub_motion, radius,
+      damping_max=0.25)`` those the structure sees (from the hub motion ``Phi q``, as for
+      methods without propeller states), and its ``name_modes(labels, eigenvalues,
+      participation, shapes, state_names, offset)`` those it does not see (every mode when the
+      namer has no hub-motion rule), with the participation factors (N, N) and right
+      eigenvectors (N, N) of all coupled states (rows ``q``, ``q'``, then the hub model's
+      states), ``state_names`` = ``hub.states`` and ``offset = 2 n_dofs``. The exact
+      linearised propeller names its flap modes this way (its blade model,
+      :meth:`whirlrom.blades.FlapBlade.name_modes`).
     """
 
     structure: object
@@ -512,19 +474,39 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
         return v.frozen_array(whirl_ratio(X[4], X[5], self.eigenvalues), copy=False)
 
     @cached_property
+    def _shares(self):
+        """Structural share of every mode and its split over the DOFs
+        (:mod:`whirlrom.coupling.mode_names`)."""
+        V = self.eigenvectors
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", np.exceptions.ComplexWarning)
+            W = np.linalg.pinv(V) if not np.isfinite(np.linalg.cond(V)) else np.linalg.inv(V)
+        M = np.asarray(self.structure.M, float)
+        D = self._viscous()
+        sigma, dof = mode_names.shares_from_state_space(
+            self.eigenvalues, V, W, self._input_matrix(), lambda lam: 2.0 * lam * M + D)
+        return v.frozen_array(sigma, complex, copy=False), v.frozen_array(dof, complex, copy=False)
+
+    @property
+    def structural_share(self) -> np.ndarray:
+        """Share ``sigma`` of each mode in the structural receptance, complex, (N,), read-only:
+        realisation-independent, 1 for a mode of the structure alone, about 0 for a propeller
+        mode (definition in :mod:`whirlrom.coupling.mode_names`); what the mode names use."""
+        return self._shares[0]
+
+    @cached_property
     def mode_labels(self) -> tuple[str, ...]:
         """Name of every mode (rule in the class notes), matching :attr:`eigenvalues`."""
-        X = self.hub_shapes
-        labels = label_modes(self.eigenvalues, self._eig[2], self.dofs, X[4:6],
-                             whirl_labels=bool(getattr(self.structure, "whirl_labels", False)))
+        sigma, dof = self._shares
+        labels = mode_names.structural_labels(self.eigenvalues, self.shapes, sigma, dof, self.structure)
         namer = getattr(self.hub, "mode_namer", None)
-        if namer is not None:
-            labels = tuple(namer.name_modes(labels, self.eigenvalues, self._eig[2], self.eigenvectors,
-                                            self.hub.states, 2 * self.n_dofs))
-            if len(labels) != self.eigenvalues.size:
-                raise ValueError(f"{type(namer).__name__}.name_modes returned {len(labels)} labels for "
-                                 f"{self.eigenvalues.size} modes")
-        return labels
+        if namer is None:
+            return labels
+        radius = float(getattr(getattr(self.hub, "propeller", None), "tip_radius", 1.0))
+        states = {"participation": self._eig[2], "shapes": self.eigenvectors, "names": self.hub.states,
+                  "offset": 2 * self.n_dofs}
+        return mode_names.name_modes(labels, self.eigenvalues, self.shapes, sigma, self.structure,
+                                     namer=namer, radius=radius, states=states)
 
     def modes(self, *, upper: bool = True) -> Modes:
         """All modes as :class:`~whirlrom.modes.Modes` (``method='state space'``).
@@ -536,10 +518,12 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
         """
         lam = self.eigenvalues
         idx = np.flatnonzero(lam.imag >= 0) if upper else np.arange(lam.size)
+        sigma = self.structural_share[idx]
         return Modes(
             eigenvalues=lam[idx], shapes=self.shapes[:, idx],
-            labels=tuple(self.mode_labels[i] for i in idx), participation=self.participation[idx],
+            labels=tuple(self.mode_labels[i] for i in idx), participation=np.clip(sigma.real, 0.0, 1.0),
             whirl_ratio=self.whirl_ratio[idx], indices=idx, dofs=self.dofs, method="state space",
+            diagnostics={"structural_share": sigma},
         )
 
     def structural_modes(self, *, upper: bool = True, min_participation: float = 0.5) -> Modes:

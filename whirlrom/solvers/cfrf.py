@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import _validation as v
 from .._threads import blas_confined
+from ..coupling import mode_names
 from ..modes import Modes
 from ..propeller import OperatingPoint
 from .generalised_aero import GeneralisedAero, StructuralMatrices, operating_point_of
@@ -114,10 +115,12 @@ def cfrf_modes(
     -------
     Modes
         Every fitted pole (conjugate pairs included, ``method='cfrf'``); ``shapes`` the
-        dominant left singular vector of each residue; labels ``'backward whirl'`` /
-        ``'forward whirl'`` (pylon) or the dominant DOF for the ``n_dofs`` strongest
-        oscillatory poles (the structural modes), ``'propeller'`` for the rest;
-        ``participation`` NaN (not known from ``G``); ``diagnostics['strength']``
+        dominant left singular vector of each residue; labels by the rule every method shares
+        (:mod:`whirlrom.coupling.mode_names`) on the structural share ``trace(T0' R)`` of each
+        fitted residue ``R`` (``'backward whirl'`` / ``'forward whirl'`` for a pylon, the
+        dominant DOF otherwise, ``'propeller'`` below a share of 0.5);
+        ``participation`` the real part of the share (clipped to 0..1);
+        ``diagnostics['structural_share']`` the share itself, ``diagnostics['strength']``
         ``||R_n|| |lambda_n|`` relative to the largest (how strongly a pole shows in ``G``);
         ``details``: ``omega`` (grid of the FRF, rad/s), ``G`` (the fitted FRF), ``fit``
         (the :class:`~whirlrom.rational.VectorFitResult`).
@@ -154,21 +157,16 @@ def cfrf_modes(
         shapes[:, i] = U[:, 0] / U[np.argmax(np.abs(U[:, 0])), 0]
         strength[i] = S[0] * abs(lam[i])
     strength = strength / max(float(np.max(strength)), 1e-300)
-    osc = np.flatnonzero(lam.imag > 0)
-    structural = osc[np.argsort(-strength[osc])][:n]
+    st = StructuralMatrices(structure, GeneralisedAero(structure, spectra), op.rotor_speed)
+    sigma, dof = mode_names.shares_from_residues(lam, R, lambda p: 2.0 * p * st.M + st.D)
+    labels = mode_names.structural_labels(lam, shapes, sigma, dof, structure)
     Phi = np.asarray(structure.Phi, float)
-    labels = ["propeller"] * lam.size
     hub_rot = Phi[[4, 5]] @ shapes
     ratio = whirl_ratio(hub_rot[0], hub_rot[1], lam)
-    use_whirl = bool(getattr(structure, "whirl_labels", False)) and np.any(Phi[[4, 5]])
     dofs = tuple(structure.dofs)
-    for i in structural:
-        if use_whirl and abs(ratio[i]) >= 0.05:
-            labels[i] = "forward whirl" if ratio[i] > 0 else "backward whirl"
-        else:
-            labels[i] = dofs[int(np.argmax(np.abs(shapes[:, i])))]
     return Modes(
-        eigenvalues=lam, shapes=shapes, labels=tuple(labels), participation=np.full(lam.size, np.nan),
+        eigenvalues=lam, shapes=shapes, labels=labels, participation=np.clip(sigma.real, 0.0, 1.0),
         whirl_ratio=ratio, indices=np.arange(lam.size), dofs=dofs, method="cfrf",
-        diagnostics={"strength": strength}, details={"omega": w, "G": G, "fit": fit},
+        diagnostics={"strength": strength, "structural_share": sigma},
+        details={"omega": w, "G": G, "fit": fit},
     )

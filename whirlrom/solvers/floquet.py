@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import logging
 import math
+import warnings
 
 import casadi as ca
 import numpy as np
 
 from .. import _validation as v
 from .._threads import blas_confined
+from ..coupling import mode_names
 from ..modes import Modes
 from ..propeller import OperatingPoint
 
@@ -78,9 +80,7 @@ def floquet_analysis(
         s), ``state_shapes`` (nz, nz) (fixed-frame shapes of all states: structure, then
         multi-blade blade states) and ``state_names``.
     """
-    from ..coupling.coupled_system import label_modes, participation, whirl_ratio
-    from ..propeller import OperatingPoint
-
+    from ..coupling.coupled_system import participation, whirl_ratio
     if not isinstance(op, OperatingPoint):
         raise TypeError(f"op must be a whirlrom.OperatingPoint, got {type(op).__name__}")
     # a NaN tolerance makes the integrator's step control loop forever
@@ -129,20 +129,53 @@ def floquet_analysis(
     Phi = np.asarray(coupled.structure.Phi, float)
     hub_rot = (Phi[[4, 5]] @ shapes[:n]).astype(complex)
     dofs = tuple(coupled.structure.dofs)
-    labels = label_modes(lam, P, dofs, hub_rot, whirl_labels=bool(np.any(Phi[[4, 5]])))
     prop_names = coupled.propeller_model.multiblade_state_names
-    labels = coupled.propeller_model.propeller.blade.name_modes(labels, lam, P, shapes, prop_names, 2 * n)
     q = shapes[:n]
     ref = q[np.argmax(np.abs(q), axis=0), np.arange(nz)]
     q = q / np.where(np.abs(ref) > 0, ref, 1.0)
+    sigma, dof_share = _structural_shares(coupled, op, lam, shapes)
+    labels = mode_names.structural_labels(lam, q, sigma, dof_share, coupled.structure)
+    propeller = coupled.propeller_model.propeller
+    labels = mode_names.name_modes(
+        labels, lam, q, sigma, coupled.structure, namer=propeller.blade, radius=propeller.tip_radius,
+        states={"participation": P, "shapes": shapes, "names": prop_names, "offset": 2 * n})
     return Modes(
-        eigenvalues=lam, shapes=q, labels=labels, participation=P[: 2 * n].sum(axis=0),
+        eigenvalues=lam, shapes=q, labels=labels, participation=np.clip(sigma.real, 0.0, 1.0),
         whirl_ratio=whirl_ratio(hub_rot[0], hub_rot[1], lam), indices=np.arange(nz),
         dofs=dofs, method="floquet",
-        diagnostics={"multipliers": mu, "harmonic": m, "harmonic_share": share},
+        diagnostics={"multipliers": mu, "harmonic": m, "harmonic_share": share, "structural_share": sigma},
         details={"op": op, "period": T, "state_shapes": shapes,
                  "state_names": dofs + tuple(f"{d}_dot" for d in dofs) + prop_names},
     )
+
+
+def _structural_shares(coupled, op, lam, shapes):
+    """Structural shares of the fixed-frame Floquet modes (:mod:`whirlrom.coupling.mode_names`).
+
+    With N >= 3 blades the fixed-frame system is time-invariant and its coordinates are those of
+    the exact coupled linearisation, whose input matrix of a generalised force ``B_Q`` gives
+    the shares ``(w B_Q) T0' v_q`` with ``W = shapes^-1``. A two-blade rotor has no
+    time-invariant form: the share of the structural states in ``sum v_k w_k`` stands in.
+    """
+    from ..coupling import CoupledSystem
+
+    n = coupled.n_dofs
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", np.exceptions.ComplexWarning)
+        W = np.linalg.pinv(shapes) if not np.isfinite(np.linalg.cond(shapes)) else np.linalg.inv(shapes)
+    pm = coupled.propeller_model
+    if pm.propeller.n_blades >= 3:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the linearisation's own advice is not the point here
+            cs = CoupledSystem(coupled.structure, pm.linearize(op), op)
+        if cs.state_labels[2 * n:] == tuple(f"prop.{s}" for s in pm.multiblade_state_names):
+            M = np.asarray(coupled.structure.M, float)
+            D = cs._viscous()
+            return mode_names.shares_from_state_space(lam, shapes, W, cs._input_matrix(),
+                                                      lambda x: 2.0 * x * M + D)
+    sigma = np.einsum("ki,ik->i", shapes[: 2 * n], W[:, : 2 * n])
+    dof = shapes[:n] * W[:, :n].T + shapes[n: 2 * n] * W[:, n: 2 * n].T
+    return sigma, dof
 
 
 def _sensitivities_cvodes(coupled, op, z_trim, grid, rtol, atol) -> np.ndarray:

@@ -205,13 +205,13 @@ def g_method(structure, spectra, op: OperatingPoint | None = None, *, omega=None
         br = np.array(branches, int)[order]
         cr = np.array(cross, int)[order]
         mats = _PKMatrices(structure, aero, op.rotor_speed)
-        labels = _labels(structure, P, Uv, mats)
+        labels, sigma = _labels(structure, P, Uv, mats)
     else:
         P = np.zeros(0, complex)
         Uv = np.zeros((n, 0), complex)
         br = cr = np.zeros(0, int)
-        labels = ()
+        labels, sigma = (), np.zeros(0, complex)
     if np.any(cr == 1):
         logger.info("g-method: %d root(s) with rising Im(sigma) crossing", int(np.sum(cr == 1)))
-    return _modes(structure, P, Uv, labels, "g", diagnostics={"branch": br, "crossing": cr},
+    return _modes(structure, P, Uv, labels, "g", sigma=sigma, diagnostics={"branch": br, "crossing": cr},
                   details={"omega": grid, "sigma": sig})

@@ -31,7 +31,8 @@ import scipy.linalg
 
 from .. import _validation as v
 from .._threads import blas_confined
-from ..coupling.coupled_system import label_modes, participation, whirl_ratio
+from ..coupling import mode_names
+from ..coupling.coupled_system import whirl_ratio
 from ..modes import Modes
 from ..propeller import OperatingPoint
 from ..structure import check_structure
@@ -279,8 +280,9 @@ def pk_solve(
         )
     _warn_duplicates(P, U, "pk")
     U = _normalise(U)
-    labels = _labels(structure, P, U, mats)
-    return _modes(structure, P, U, labels, "pk", diagnostics={"iterations": its, "converged": conv})
+    labels, sigma = _labels(structure, P, U, mats)
+    return _modes(structure, P, U, labels, "pk", sigma=sigma,
+                  diagnostics={"iterations": its, "converged": conv})
 
 
 def _aero_corrected_start(mats: _PKMatrices, p0: np.ndarray, u0: np.ndarray):
@@ -320,31 +322,43 @@ def _warn_duplicates(P: np.ndarray, U: np.ndarray, who: str) -> None:
                 )
 
 
-def _modes(structure, P, U, labels, method: str, *, diagnostics=None, details=None) -> Modes:
-    """:class:`Modes` of the structural roots ``P`` with shapes ``U`` (pk, g, cFRF)."""
+def _modes(structure, P, U, labels, method: str, *, sigma=None, diagnostics=None, details=None) -> Modes:
+    """:class:`Modes` of the structural roots ``P`` with shapes ``U`` (pk, g); ``sigma``: their
+    structural shares (:mod:`whirlrom.coupling.mode_names`)."""
     rot = (np.asarray(structure.Phi, float) @ U)[4:6]
-    return Modes(eigenvalues=P, shapes=U, labels=labels, participation=np.ones(P.size),
+    sigma = np.ones(P.size, complex) if sigma is None else np.asarray(sigma, complex)
+    return Modes(eigenvalues=P, shapes=U, labels=labels, participation=np.clip(sigma.real, 0.0, 1.0),
                  whirl_ratio=whirl_ratio(rot[0], rot[1], P), indices=np.arange(P.size),
-                 dofs=tuple(structure.dofs), method=method, diagnostics=diagnostics or {},
-                 details=details or {})
+                 dofs=tuple(structure.dofs), method=method,
+                 diagnostics={**(diagnostics or {}), "structural_share": sigma}, details=details or {})
 
 
-def _labels(structure, P: np.ndarray, U: np.ndarray, mats: _PKMatrices) -> tuple[str, ...]:
-    """Labels from the participation factors of each root in its own pk matrix."""
-    n = mats.n
-    Phi = np.asarray(structure.Phi, float)
-    parts = np.empty((2 * n, P.size))
-    for j, p in enumerate(P):
-        lam, V = scipy.linalg.eig(mats.matrix(max(p.imag, 0.0)))
-        # the shape decides between repeated roots (e.g. isotropic pylon at rest)
-        i = int(np.argmin(assignment_cost([p], U[:, j : j + 1], lam, V[:n], weight=1.0)[0]))
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", AssumptionWarning)
-            parts[:, j] = participation(V)[:, i]
-    rot = (Phi @ U)[4:6]
-    return label_modes(
-        P, parts, tuple(structure.dofs), rot, whirl_labels=bool(getattr(structure, "whirl_labels", False))
-    )
+def _labels(structure, P: np.ndarray, U: np.ndarray, mats: StructuralMatrices):
+    """Names of the roots by the rule every method shares, and their structural shares.
+
+    The share of root ``p`` (shape ``r``) is evaluated on the first-order expansion of the
+    characteristic matrix about ``i w``, ``w = Im p`` (what the g-method solves exactly and the
+    pk root approximates): ``T(p) = M p^2 + D p + K (1 + i g) - Q(w) - (p - i w) Q_s(w)``,
+    ``T'(p) = 2 p M + D - Q_s(w)`` with ``Q_s = dQ/ds = -i dQ/dw``.
+    """
+    M, D, K, g, aero = mats.M, mats.D, mats.K, mats.g, mats.aero
+    lo, hi = aero.band
+
+    def at(p):
+        w = min(max(abs(p.imag), lo), hi)
+        Q = aero.Q([w])[0]
+        Qs = -1j * aero.dQ_domega([w])[0]
+        return w, Q, Qs
+
+    def T_of(p):
+        w, Q, Qs = at(p)
+        return M * p**2 + D * p + K * (1.0 + 1j * g * np.sign(p.imag)) - Q - (p - 1j * w) * Qs
+
+    def dT_of(p):
+        return 2.0 * p * M + D - at(p)[2]
+
+    sigma, dof = mode_names.shares_from_characteristic(P, U, T_of, dT_of, lambda p: 2.0 * p * M + D)
+    return mode_names.structural_labels(P, U, sigma, dof, structure), sigma
 
 
 @dataclass(frozen=True, eq=False)

@@ -189,7 +189,8 @@ def _solve_houbolt_reed(ctx, rotor_speed, options) -> Modes:
     # the classical counterpart of the case's aerodynamics: Theodorsen-corrected for Wagner,
     # plain quasi-steady for a quasi-steady case (unless asked otherwise)
     hr = houbolt_reed(case.propeller, op, theodorsen=options.get("theodorsen", case.aero.unsteady))
-    return CoupledSystem(case.rigid_structure, hr, op).modes()
+    # rigid-blade derivatives: no blade modes to name, only what the structure sees is kept
+    return _seen_by_structure(CoupledSystem(case.rigid_structure, hr, op).modes(), case, blade=False)
 
 
 def _solve_rom(ctx, rotor_speed, options) -> Modes:
@@ -197,14 +198,15 @@ def _solve_rom(ctx, rotor_speed, options) -> Modes:
 
     case = ctx.case
     ms = CoupledSystem(case.structure, ctx.rom(rotor_speed), case.operating_point(rotor_speed)).modes()
-    return _name_flap_modes_by_whirl(ms, case)
+    return _seen_by_structure(ms, case)
 
 
 def _solve_pk(ctx, rotor_speed, options) -> Modes:
     from ..solvers.pk import pk_solve
 
     case = ctx.case
-    return pk_solve(case.structure, ctx.spectra(rotor_speed), case.operating_point(rotor_speed), **options)
+    op = case.operating_point(rotor_speed)
+    return _seen_by_structure(pk_solve(case.structure, ctx.spectra(rotor_speed), op, **options), case)
 
 
 def _solve_g(ctx, rotor_speed, options) -> Modes:
@@ -221,7 +223,7 @@ def _solve_g(ctx, rotor_speed, options) -> Modes:
 
         w_max = min(2.5 * float(np.max(np.abs(in_vacuo_modes(case.structure, rotor_speed)[0]))), tm.omega[-1])
         opts["omega"] = tm.omega[tm.omega <= w_max]
-    return g_method(case.structure, tm, case.operating_point(rotor_speed), **opts)
+    return _seen_by_structure(g_method(case.structure, tm, case.operating_point(rotor_speed), **opts), case)
 
 
 def _solve_cfrf(ctx, rotor_speed, options) -> Modes:
@@ -229,7 +231,7 @@ def _solve_cfrf(ctx, rotor_speed, options) -> Modes:
 
     case = ctx.case
     ms = cfrf_modes(case.structure, ctx.spectra(rotor_speed), case.operating_point(rotor_speed), **options)
-    return _name_flap_modes_by_whirl(ms.oscillatory(), case)
+    return _seen_by_structure(ms.oscillatory(), case)
 
 
 register_method("rom", _solve_rom, uses_spectra=True,
@@ -244,9 +246,21 @@ register_method("houbolt_reed", _solve_houbolt_reed,
                 description="Houbolt-Reed derivatives with the blades' inertia on the structure")
 
 
-def _name_flap_modes_by_whirl(c: Modes, case) -> Modes:
-    """Name the propeller modes of methods without blade states (rom, cfrf) by the blade's rule
-    from the hub motion (:meth:`whirlrom.blades.BladeModel.name_modes_by_hub_motion`)."""
-    X = np.asarray(case.structure.Phi, float) @ c.shapes  # hub motion of each mode (6, k)
-    blade, radius = case.propeller.blade, case.propeller.tip_radius
-    return c.replace_labels(blade.name_modes_by_hub_motion(c.labels, c.eigenvalues, X, radius))
+def _seen_by_structure(c: Modes, case, *, blade: bool = True) -> Modes:
+    """Methods without blade states: the modes the structure sees, their propeller modes named
+    by the blade from the hub motion (the rule every method shares,
+    :mod:`whirlrom.coupling.mode_names`; the exact and Floquet methods apply it themselves).
+
+    A mode the structure does not see (no residue in the structural receptance) is a pole of
+    the method's own realisation, e.g. a ROM pole the structure neither excites nor sees: it is
+    dropped (it would otherwise be listed twice next to the coupled copy of the same pole)."""
+    from ..coupling import mode_names
+
+    sigma = np.asarray(c.diagnostics["structural_share"], complex)
+    c = c.take(np.flatnonzero(np.abs(sigma) >= mode_names.VISIBLE_MIN))
+    if not blade:
+        return c
+    p = case.propeller
+    return c.replace_labels(mode_names.name_modes(
+        c.labels, c.eigenvalues, c.shapes, c.diagnostics["structural_share"], case.structure,
+        namer=p.blade, radius=p.tip_radius))

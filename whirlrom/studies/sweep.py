@@ -420,7 +420,10 @@ def _pad(c: Modes, k: int):
     return lam, shp
 
 
-_PROPELLER_LABELS = ("propeller", "regressive flap", "progressive flap", "collective flap")
+def _is_propeller(label: str) -> bool:
+    from ..coupling.mode_names import is_propeller_label
+
+    return is_propeller_label(label)
 
 
 def _match_cost(ref, ref_shapes, ref_labels, c: Modes) -> np.ndarray:
@@ -435,8 +438,8 @@ def _match_cost(ref, ref_shapes, ref_labels, c: Modes) -> np.ndarray:
     labels = list(c.labels) + ["lost"] * (cl.size - len(c.labels))
     den = np.maximum(np.maximum(np.abs(ref)[:, None], np.abs(cl)[None, :]), 1e-12)
     cost = np.abs(ref[:, None] - cl[None, :]) / den
-    struct_ref = np.array([lab not in _PROPELLER_LABELS for lab in ref_labels])
-    struct_c = np.array([lab not in _PROPELLER_LABELS and lab != "lost" for lab in labels])
+    struct_ref = np.array([not _is_propeller(lab) for lab in ref_labels])
+    struct_c = np.array([not _is_propeller(lab) and lab != "lost" for lab in labels])
     both = struct_ref[:, None] & struct_c[None, :]
     if np.any(both):
         cost = cost + np.where(both, 1.0 - mac(ref_shapes, cs), 0.0)
