@@ -227,6 +227,48 @@ def participation(V: np.ndarray) -> np.ndarray:
     return P / np.maximum(P.sum(axis=0, keepdims=True), np.finfo(float).tiny)
 
 
+def label_modes(eigenvalues, P, dofs, hub_rotation, *, whirl_labels: bool) -> tuple[str, ...]:
+    """Mode names from participation factors (the rule before the structural share).
+
+    Kept for the stability maps' batched eigenproblems, which name the critical mode of many
+    points at once from participation factors; :class:`CoupledSystem` and the solvers name
+    modes by :mod:`whirlrom.coupling.mode_names`, whose structural share does not depend on
+    the hub model's realisation.
+
+    Parameters
+    ----------
+    eigenvalues : ndarray, complex, shape (k,)
+    P : ndarray, shape (N, k)
+        Normalised participation factors; rows ``0..n-1`` are ``q``, ``n..2n-1`` are ``q'``,
+        the rest are propeller states.
+    dofs : tuple of str
+        Structural DOF names (``n``).
+    hub_rotation : ndarray, complex, shape (2, k)
+        Hub ``(theta, psi)`` of each mode shape.
+    whirl_labels : bool
+        Name oscillatory structural modes by their whirl sense.
+    """
+    lam = np.asarray(eigenvalues, complex)
+    n = len(dofs)
+    share = P[:2 * n].sum(axis=0)
+    dof_share = P[:n] + P[n:2 * n]
+    ratio = whirl_ratio(hub_rotation[0], hub_rotation[1], lam)
+    scale = max(float(np.max(np.abs(lam))) if lam.size else 0.0, 1.0)
+    labels = []
+    for i, li in enumerate(lam):
+        if share[i] < 0.5:
+            labels.append("propeller")
+            continue
+        aperiodic = abs(li.imag) <= 1e-12 * scale
+        if whirl_labels and not aperiodic and abs(ratio[i]) >= mode_names.WHIRL_MIN:
+            labels.append("forward whirl" if ratio[i] > 0 else "backward whirl")
+            continue
+        name = dofs[int(np.argmax(dof_share[:, i]))]
+        labels.append(f"{name} (aperiodic)" if aperiodic else name)
+    return tuple(labels)
+
+
+
 @dataclass(frozen=True, eq=False)
 class CoupledSystem(_eigen.EigenvalueMeasures):
     """A structure coupled with a linear propeller hub model at one operating point.
