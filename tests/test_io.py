@@ -17,6 +17,7 @@ import pickle
 import h5py
 import numpy as np
 import pytest
+from file_helpers import reseal  # tests/ is on sys.path (pytest prepend import mode)
 
 import whirlrom
 from whirlrom import io as wio
@@ -232,6 +233,7 @@ def test_dataclass_tags_outside_whirlrom_are_refused(tmp_path, tag):
     path = tmp_path / "evil.h5"
     with wio.write_file(path, "Sample", 1) as f:
         f.attrs["obj"] = json.dumps({"__dataclass__": tag, "fields": {}})
+    reseal(path, json_attrs=("obj",))  # a crafted file with valid checksums
     with wio.open_file(path, "Sample", 1) as f, pytest.raises(wio.InvalidContentError, match="obj"):
         wio.read_json_attr(f, "obj")
 
@@ -341,6 +343,7 @@ def test_missing_dataset_and_units(tmp_path):
     path = _write_sample(tmp_path / "m.h5")
     with h5py.File(path, "a") as f:
         f["bare"] = np.zeros(2)  # no units attribute
+    reseal(path)
     with wio.open_file(path, "Sample", 1) as f:
         with pytest.raises(wio.MissingDataError, match="/H is missing"):
             wio.read_array(f, "H")

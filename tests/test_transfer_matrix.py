@@ -15,6 +15,7 @@ import pickle
 import h5py
 import numpy as np
 import pytest
+from file_helpers import reseal  # tests/ is on sys.path (pytest prepend import mode)
 
 import whirlrom
 from whirlrom import io as wio
@@ -516,6 +517,7 @@ def test_load_shape_mismatch(saved):
         del f["H"]
         f["H"] = h[:-1]
         f["H"].attrs.update(attrs)
+    reseal(saved)  # past the checksum, as for a file written before checksums existed
     with pytest.raises(wio.ShapeMismatchError, match=r"/H has shape \(20, 6, 6\), expected .* \(21, 6, 6\)"):
         TransferMatrix.load(saved)
 
@@ -530,6 +532,7 @@ def test_load_wrong_units(saved):
 def test_load_invalid_content(saved):
     with h5py.File(saved, "a") as f:
         f["omega"][3] = 0.0  # unsorted now
+    reseal(saved)
     with pytest.raises(wio.InvalidContentError, match="omega must be strictly increasing"):
         TransferMatrix.load(saved)
 

@@ -44,7 +44,15 @@ from .errors import (
     ShapeMismatchError,
     WhirlromFileError,
 )
-from .files import FileHeader, open_file, read_header, write_file
+from .files import (
+    ORPHAN_AGE_S,
+    FileHeader,
+    check_writable,
+    open_file,
+    read_header,
+    remove_orphans,
+    write_file,
+)
 from .files import _package_version as _package_version  # used by the file-writing classes
 from .plain_values import (
     FrozenDict,
@@ -68,6 +76,9 @@ __all__ = [
     "FileHeader",
     "FrozenDict",
     "write_file",
+    "check_writable",
+    "remove_orphans",
+    "ORPHAN_AGE_S",
     "open_file",
     "read_header",
     "write_array",

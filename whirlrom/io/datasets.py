@@ -14,16 +14,29 @@ Complex arrays
 Metadata
     JSON text attributes (:func:`write_json_attr`), encoded as described in
     :mod:`whirlrom.io.plain_values`.
+Checksums
+    Files written by this version carry the root attribute ``checksums = "sha256"``; then
+    every dataset written here has an attribute ``sha256``: the hex SHA-256 digest of its raw
+    data as stored, little-endian, C order (``hashlib.sha256(ds[()].tobytes())`` with plain
+    h5py on a little-endian machine; for string datasets, of each string's UTF-8 bytes
+    preceded by their length as an 8-byte little-endian integer), and every JSON attribute
+    ``name`` a companion ``name.sha256`` (digest of the UTF-8 text). The readers verify
+    them: a mismatch, or a missing digest in a file that declares them, is a
+    :class:`~whirlrom.io.CorruptFileError` naming the file and the dataset. Files without
+    the root attribute (written before checksums existed) are read without verification
+    (:attr:`whirlrom.io.FileHeader.checksums` is ``""`` for them).
 """
 
 from __future__ import annotations
 
+import hashlib
+import struct
 from typing import Any
 
 import h5py
 import numpy as np
 
-from .errors import InvalidContentError, MissingDataError, ShapeMismatchError
+from .errors import CorruptFileError, InvalidContentError, MissingDataError, ShapeMismatchError
 from .plain_values import dumps, loads
 
 __all__ = [
@@ -38,6 +51,66 @@ __all__ = [
 ]
 
 COMPLEX_LAYOUT = "real_imag_last_axis"
+
+CHECKSUMS = "sha256"
+"""Value of the root attribute ``checksums`` of files whose datasets carry SHA-256 digests."""
+DIGEST_ATTR = "sha256"
+"""Dataset attribute holding the digest (JSON attributes: ``<name>.sha256``)."""
+
+
+def array_digest(arr: np.ndarray) -> str:
+    """Hex SHA-256 of an array's raw bytes, little-endian, C order (the stored layout).
+
+    Parameters
+    ----------
+    arr : ndarray
+        Numeric data as stored (complex data as its real/imaginary float view).
+    """
+    a = np.ascontiguousarray(arr)
+    if a.dtype.byteorder == ">" or (a.dtype.byteorder == "=" and np.little_endian is False):
+        a = a.astype(a.dtype.newbyteorder("<"))
+    return hashlib.sha256(a.tobytes()).hexdigest()
+
+
+def strings_digest(values) -> str:
+    """Hex SHA-256 of strings: each one's UTF-8 bytes after their length (8 bytes, little-endian).
+
+    Parameters
+    ----------
+    values : sequence of str
+        The strings in order.
+    """
+    h = hashlib.sha256()
+    for text in values:
+        raw = text.encode("utf-8")
+        h.update(struct.pack("<Q", len(raw)))
+        h.update(raw)
+    return h.hexdigest()
+
+
+def _declares_checksums(obj) -> bool:
+    try:
+        raw = obj.file.attrs.get("checksums")
+    except Exception:  # noqa: BLE001 - a closed or anonymous file declares nothing
+        return False
+    if isinstance(raw, bytes):
+        raw = raw.decode("utf-8", "replace")
+    return raw == CHECKSUMS
+
+
+def _verify(obj, what: str, expected, actual: str) -> None:
+    """Compare a stored digest with the data's (files that declare checksums only)."""
+    if not _declares_checksums(obj):
+        return
+    path = _path_of(obj)
+    if expected is None:
+        raise CorruptFileError(path, f"{what} has no SHA-256 checksum although the file declares them "
+                                     "(the file was changed after it was written)")
+    if isinstance(expected, bytes):
+        expected = expected.decode("ascii", "replace")
+    if str(expected) != actual:
+        raise CorruptFileError(path, f"{what}: SHA-256 checksum mismatch, the stored data differs from what "
+                                     "was written (changed or corrupted after writing)")
 
 
 def _path_of(group) -> str:
@@ -89,6 +162,7 @@ def write_array(
             real_dtype = np.float64
         arr = np.ascontiguousarray(arr).view(real_dtype).reshape(arr.shape + (2,))
         attrs["complex_layout"] = COMPLEX_LAYOUT
+    attrs[DIGEST_ATTR] = array_digest(arr)
     ds = group.create_dataset(name, data=arr, compression=compression)
     for k, v in attrs.items():
         ds.attrs[k] = v
@@ -158,6 +232,8 @@ def read_array(
     data = ds[()]
     if not isinstance(data, np.ndarray):
         data = np.asarray(data)
+    if data.dtype.kind in "biufc":
+        _verify(ds, f"dataset {ds.name}", ds.attrs.get(DIGEST_ATTR), array_digest(data))
     layout = ds.attrs.get("complex_layout")
     if isinstance(layout, bytes):
         layout = layout.decode()
@@ -243,6 +319,7 @@ def write_strings(group: h5py.Group, name: str, values, *, units: str = "") -> h
         raise TypeError(f"{name}: expected a sequence of strings, got {vals!r}")
     ds = group.create_dataset(name, data=np.array(vals, dtype=h5py.string_dtype("utf-8")), shape=(len(vals),))
     ds.attrs["units"] = units
+    ds.attrs[DIGEST_ATTR] = strings_digest(vals)
     return ds
 
 
@@ -263,7 +340,9 @@ def read_strings(group: h5py.Group, name: str, *, length: int | None = None) -> 
     if ds.dtype.kind != "O" or h5py.check_string_dtype(ds.dtype) is None:
         raise InvalidContentError(path, f"{ds.name}: expected strings, got dtype {ds.dtype}")
     _check_shape(path, ds.name, ds.shape, 1, None if length is None else (length,))
-    return tuple(str(s) for s in ds.asstr()[()])
+    values = tuple(str(s) for s in ds.asstr()[()])
+    _verify(ds, f"dataset {ds.name}", ds.attrs.get(DIGEST_ATTR), strings_digest(values))
+    return values
 
 
 def write_json_attr(obj: h5py.HLObject, name: str, value) -> None:
@@ -284,7 +363,9 @@ def write_json_attr(obj: h5py.HLObject, name: str, value) -> None:
     TypeError
         If ``value`` holds something that cannot be stored, naming its position.
     """
-    obj.attrs[name] = dumps(value, name=name)
+    text = dumps(value, name=name)
+    obj.attrs[name] = text
+    obj.attrs[f"{name}.{DIGEST_ATTR}"] = hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def read_json_attr(obj: h5py.HLObject, name: str, *, required: bool = True, default=None):
@@ -319,6 +400,8 @@ def read_json_attr(obj: h5py.HLObject, name: str, *, required: bool = True, defa
         text = text.decode("utf-8")
     if not isinstance(text, str):
         raise InvalidContentError(path, f"attribute {name!r} of {obj.name} must be JSON text, got {text!r}")
+    _verify(obj, f"attribute {name!r} of {obj.name}", obj.attrs.get(f"{name}.{DIGEST_ATTR}"),
+            hashlib.sha256(text.encode("utf-8")).hexdigest())
     try:
         return loads(text, name=name)
     except (ValueError, TypeError) as exc:

@@ -4,13 +4,28 @@ Root attributes (all files): ``whirlrom_kind`` (str, e.g. ``"TransferMatrix"``,
 ``"PropellerROM"``, ``"FlutterSweep"``), ``schema_version`` (int, per kind),
 ``whirlrom_version`` (the writing package version), ``created`` (ISO 8601 UTC time stamp).
 
+Files written by this version also carry ``checksums = "sha256"``: every dataset and JSON
+attribute has a SHA-256 digest that the readers verify (:mod:`whirlrom.io.datasets`).
+
 Atomic writes
 -------------
 :func:`write_file` writes to a temporary file in the destination directory, flushes and
 fsyncs it, then moves it over the destination with :func:`os.replace` (atomic on POSIX and
 Windows) and fsyncs the directory. If anything fails before the move, the temporary file is
-removed and an existing destination file is left untouched. (Only a hard kill of the process
-between creation and removal can leave a hidden ``.<name>.*.tmp`` file behind.)
+removed and an existing destination file is left untouched.
+
+Temporary files and the ones killed writers leave
+-------------------------------------------------
+The temporary file is named ``.<first 16 characters of the name>.whirlrom-<pid>-<host>-<boot>-<random>.tmp``
+(at most 62 characters, so that any destination name the file system accepts, up to 255
+characters, can be written); ``<pid>`` is the writer's process id, ``<host>`` a digest of the
+host name and the process-id namespace, ``<boot>`` one of the boot id. Only a hard kill of
+the writer (SIGKILL, power loss) can leave one behind. Each :func:`write_file` removes, in
+its destination directory, the temporary files of writers that are certainly dead: of this
+host and process-id namespace, not touched for :data:`ORPHAN_AGE_S` seconds, not locked by an
+HDF5 writer, and whose process no longer exists (or that were written before the last boot).
+A live writer's file is never removed; neither is a file of another host, whose processes
+cannot be checked.
 """
 
 from __future__ import annotations
@@ -18,10 +33,15 @@ from __future__ import annotations
 import contextlib
 import datetime as _dt
 import errno
+import functools
+import hashlib
 import logging
 import numbers
 import os
-import tempfile
+import re
+import secrets
+import socket
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -29,9 +49,17 @@ import h5py
 import numpy as np
 
 from .._version import __version__
+from .datasets import CHECKSUMS
 from .errors import CorruptFileError, FileKindError, SchemaVersionError
 
-__all__ = ["FileHeader", "write_file", "open_file", "read_header"]
+__all__ = ["FileHeader", "write_file", "open_file", "read_header", "check_writable", "remove_orphans",
+           "ORPHAN_AGE_S"]
+
+ORPHAN_AGE_S = 3600.0
+"""Age (s since the last modification) from which a dead writer's temporary file is removed."""
+
+_TMP_PATTERN = re.compile(r"^\.(?P<hint>.{0,16}?)\.whirlrom-(?P<pid>[0-9]+)-(?P<host>[0-9a-f]{8})-"
+                          r"(?P<boot>[0-9a-f]{4})-(?P<rand>[0-9a-z]{8})\.tmp$", re.DOTALL)
 
 logger = logging.getLogger(__name__)
 
@@ -52,6 +80,9 @@ class FileHeader:
         Version of the package that wrote the file (``""`` if absent).
     created : str
         ISO 8601 UTC creation time (``""`` if absent).
+    checksums : str
+        ``"sha256"`` when the datasets carry verified digests, ``""`` for files written
+        before checksums existed (read without verification).
     """
 
     path: str
@@ -59,6 +90,7 @@ class FileHeader:
     schema_version: int
     whirlrom_version: str
     created: str
+    checksums: str = ""
 
 
 def _package_version() -> str:
@@ -98,30 +130,209 @@ def write_file(path, kind: str, schema_version: int) -> Iterator[h5py.File]:
         or schema_version < 1
     ):
         raise ValueError(f"schema_version must be an integer >= 1, got {schema_version!r}")
-    directory = os.path.dirname(os.path.abspath(path))
-    base = os.path.basename(path)
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{base}.", suffix=".tmp")
-    os.close(fd)
+    directory = check_writable(path)
+    remove_orphans(directory)
+    tmp = _create_temp(directory, os.path.basename(path), path)
     try:
-        h5 = h5py.File(tmp, "w")
+        try:
+            h5 = h5py.File(tmp, "w")
+        except OSError as exc:
+            raise _naming(exc, path, f"creating its temporary file failed ({exc})") from exc
         try:
             h5.attrs["whirlrom_kind"] = kind
             h5.attrs["schema_version"] = np.int64(schema_version)
             h5.attrs["whirlrom_version"] = _package_version()
             h5.attrs["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+            h5.attrs["checksums"] = CHECKSUMS
             yield h5
             h5.flush()
         finally:
             h5.close()
-        _fsync_path(tmp)
-        _set_mode(tmp, path)
-        os.replace(tmp, path)
+        try:
+            _fsync_path(tmp)
+            _set_mode(tmp, path)
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise _naming(exc, path, str(exc.strerror or exc)) from exc
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
     _fsync_dir(directory)
     logger.debug("wrote %s (%s, schema %d)", path, kind, schema_version)
+
+
+def _naming(exc: OSError, path: str, what: str) -> OSError:
+    """The same kind of OSError, naming the user's ``path`` instead of the temporary file."""
+    cls = type(exc) if isinstance(exc, OSError) else OSError
+    try:
+        return cls(exc.errno or errno.EIO, f"cannot write {path}: {what}", path)
+    except TypeError:  # an OSError subclass with another constructor
+        return OSError(exc.errno or errno.EIO, f"cannot write {path}: {what}", path)
+
+
+def check_writable(path) -> str:
+    """Check, before any work, that a whirlrom file can be written at ``path``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination file.
+
+    Returns
+    -------
+    str
+        Its directory (absolute).
+
+    Raises
+    ------
+    FileNotFoundError
+        The directory does not exist.
+    IsADirectoryError
+        ``path`` is a directory.
+    PermissionError
+        The directory is not writable, or ``path`` is an existing file that cannot be replaced.
+    OSError
+        The name is too long for the file system (``ENAMETOOLONG``).
+    All name the user's ``path``.
+    """
+    path = os.fspath(path)
+    directory = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise IsADirectoryError(errno.EISDIR, f"cannot write {path}: it is a directory, give a file name",
+                                path)
+    if not os.path.isdir(directory):
+        raise FileNotFoundError(errno.ENOENT,
+                                f"cannot write {path}: the directory {directory} does not exist", path)
+    if not os.access(directory, os.W_OK | os.X_OK):
+        raise PermissionError(errno.EACCES, f"cannot write {path}: the directory {directory} is not writable",
+                              path)
+    name_max = _name_max(directory)
+    if len(os.fsencode(os.path.basename(path))) > name_max:
+        raise OSError(errno.ENAMETOOLONG, f"cannot write {path}: the file name is longer than the "
+                      f"{name_max} bytes the file system allows", path)
+    return directory
+
+
+def _name_max(directory: str) -> int:
+    try:
+        return int(os.pathconf(directory, "PC_NAME_MAX"))
+    except (OSError, ValueError, AttributeError):
+        return 255
+
+
+@functools.cache
+def _host_tags() -> tuple[str, str]:
+    """(host, boot) tags of this process: digests of the host name with the process-id
+    namespace, and of the boot id (both constant for the process's life)."""
+    ns = ""
+    with contextlib.suppress(OSError):
+        ns = str(os.stat("/proc/self/ns/pid").st_ino)
+    boot = ""
+    with contextlib.suppress(OSError):
+        with open("/proc/sys/kernel/random/boot_id") as fh:
+            boot = fh.read().strip()
+    host = hashlib.sha256(f"{socket.gethostname()}|{ns}".encode()).hexdigest()[:8]
+    return host, hashlib.sha256(boot.encode()).hexdigest()[:4]
+
+
+def _create_temp(directory: str, base: str, path: str) -> str:
+    host, boot = _host_tags()
+    hint = base[:16]
+    for _ in range(100):
+        rand = "".join(secrets.choice("0123456789abcdefghijklmnopqrstuvwxyz") for _ in range(8))
+        tmp = os.path.join(directory, f".{hint}.whirlrom-{os.getpid()}-{host}-{boot}-{rand}.tmp")
+        try:
+            fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600)
+        except FileExistsError:
+            continue
+        except OSError as exc:
+            raise _naming(exc, path, f"creating its temporary file in {directory} failed "
+                                     f"({exc.strerror or exc})") from exc
+        os.close(fd)
+        return tmp
+    raise FileExistsError(errno.EEXIST, f"cannot write {path}: no free temporary name in {directory}", path)
+
+
+def _process_alive(pid: int) -> bool:
+    if pid <= 0:
+        return True  # not a process id: never claim it is dead
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True  # exists (another user's) or cannot be checked
+    return True
+
+
+def _locked(path: str) -> bool:
+    """Whether another process holds an HDF5 (flock) lock on ``path``."""
+    try:
+        import fcntl
+    except ImportError:  # no flock (Windows): rely on the other criteria
+        return False
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return True  # cannot check: leave it
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        return True
+    else:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return False
+    finally:
+        os.close(fd)
+
+
+def remove_orphans(directory, *, min_age: float = ORPHAN_AGE_S) -> list[str]:
+    """Remove the temporary files that dead writers left in ``directory`` (module notes).
+
+    Parameters
+    ----------
+    directory : str or os.PathLike
+        Folder to clean (only whirlrom temporary files are considered).
+    min_age : float
+        Seconds since a file's last modification before it may be removed (default
+        :data:`ORPHAN_AGE_S`).
+
+    Returns
+    -------
+    list of str
+        The files removed.
+    """
+    directory = os.fspath(directory)
+    host, boot = _host_tags()
+    now = time.time()
+    removed = []
+    try:
+        entries = list(os.scandir(directory))
+    except OSError:
+        return removed
+    for entry in entries:
+        m = _TMP_PATTERN.match(entry.name)
+        if m is None or m.group("host") != host:
+            continue
+        try:
+            if not entry.is_file(follow_symlinks=False) or now - entry.stat().st_mtime < min_age:
+                continue
+        except OSError:
+            continue
+        pid = int(m.group("pid"))
+        dead = m.group("boot") != boot or not _process_alive(pid)
+        if pid == os.getpid() and m.group("boot") == boot:
+            dead = False  # this process's own (e.g. a nested write still open)
+        if not dead or _locked(entry.path):
+            continue
+        try:
+            os.unlink(entry.path)
+        except OSError:
+            continue
+        removed.append(entry.path)
+        logger.info("removed %s, the temporary file of a dead writer (pid %d)", entry.path, pid)
+    return removed
 
 
 def _fsync_path(p: str) -> None:
@@ -198,6 +409,7 @@ def _header(h5: h5py.File, path: str) -> FileHeader:
         schema_version=int(raw),
         whirlrom_version=_attr_str(h5, "whirlrom_version") or "",
         created=_attr_str(h5, "created") or "",
+        checksums=_attr_str(h5, "checksums") or "",
     )
 
 

@@ -52,6 +52,13 @@ the accuracy on the fitted grid in the group ``error`` (datasets ``relative`` [1
 
 # Real-part threshold of an unstable pole, relative to max(1, |lambda|) (as LinearPropeller).
 _UNSTABLE_TOL = 1e-9
+# Consistency of the realisation with the stored pole-residue form (checked on construction,
+# hence on load): A is assembled block by block from the poles, so its eigenvalues equal
+# them to round-off (observed 2e-16 relative on the demo ROMs); the state-space transfer
+# function equals sum R / (s - p) + D0 + D1 s + D2 s^2 to round-off of each entry's scale
+# (observed 3e-16). 1e-9 leaves room for any platform's eigensolver while an altered entry
+# of A, B, C, D, the poles or the residues shows at once.
+_REALISATION_RTOL = 1e-9
 _METHOD_NAMES = {"vf": "vector fitting", "roger": "Roger", "minimum-state": "minimum state"}
 
 
@@ -204,6 +211,7 @@ class PropellerROM(v.FrozenPickle):
                 raise TypeError(f"error must be a FitAccuracy or None, got {type(err).__name__}")
             if err.outputs != outputs or err.inputs != inputs:
                 raise ValueError("error: labels differ from the ROM's inputs/outputs")
+        _check_realisation(A, B, C, D, poles, residues, ps, outputs, inputs)
         set_(self, "inputs", inputs)
         set_(self, "outputs", outputs)
         for name, arr in (("A", A), ("B", B), ("C", C), ("D", D)):
@@ -519,6 +527,43 @@ class PropellerROM(v.FrozenPickle):
                        provenance=prov, error=error)
         except (TypeError, ValueError) as exc:
             raise wio.InvalidContentError(fname, f"invalid {KIND} data: {exc}") from exc
+
+
+def _check_realisation(A, B, C, D, poles, residues, pole_states, outputs, inputs) -> None:
+    """Raise ValueError unless ``(A, B, C, D)`` realises the pole-residue form: the eigenvalues
+    of ``A`` are the poles, each ``pole_states`` times, and both forms give the same transfer
+    function at the poles' frequencies (so that a file whose ``A`` was altered cannot load and
+    report the stability of other poles)."""
+    from scipy.optimize import linear_sum_assignment
+
+    n = A.shape[0]
+    if n == 0:
+        return
+    want = np.repeat(poles, pole_states)
+    got = np.linalg.eigvals(A)
+    gap = np.abs(got[:, None] - want[None, :]) / np.maximum(1.0, np.abs(want))[None, :]
+    rows, cols = linear_sum_assignment(gap)
+    worst = int(np.argmax(gap[rows, cols]))
+    if gap[rows, cols][worst] > _REALISATION_RTOL:
+        raise ValueError(
+            f"A does not match the poles: its eigenvalue {complex(got[rows[worst]]):.6g} 1/s is "
+            f"{gap[rows, cols][worst]:.2e} (relative) from the pole {complex(want[cols[worst]]):.6g} "
+            "1/s; the realisation and the pole-residue form describe different models"
+        )
+    s = 1j * np.unique(np.r_[0.0, np.abs(poles), 2.0 * np.abs(poles).max()])
+    ss = HubStateSpace(A, np.stack([B, np.zeros_like(B), np.zeros_like(B)]), C, D,
+                       inputs=inputs, outputs=outputs)
+    H_ss = ss.transfer_s(s)
+    H_pr = (np.einsum("kpm,sk->spm", residues, 1.0 / (s[:, None] - poles[None, :]))
+            + D[0] + s[:, None, None] * D[1] + s[:, None, None] ** 2 * D[2])
+    scale, _ = error_scales(H_pr, outputs, inputs)
+    err = np.max(np.abs(H_ss - H_pr), axis=0) / np.where(scale > 0, scale, 1.0)
+    if err.max() > _REALISATION_RTOL:
+        i, j = np.unravel_index(int(np.argmax(err)), err.shape)
+        raise ValueError(
+            f"the realisation (A, B, C, D) and the poles and residues give different transfer functions "
+            f"(entry {outputs[i]}/{inputs[j]} differs by {err.max():.2e} of its scale)"
+        )
 
 
 def _unstable(poles: np.ndarray) -> np.ndarray:

@@ -221,8 +221,12 @@ def fit_rom(
     method = v.choice("method", method, METHODS)
     n_req = _n_poles_arg(n_poles)
     tol = v.real_scalar("tol", tol, low=0.0, low_open=True)
+    if not isinstance(stable, bool | np.bool_):
+        raise TypeError(f"stable must be a bool, got {stable!r} ({type(stable).__name__})")
     stable = bool(stable)
     max_poles = v.integer("max_poles", max_poles, low=1)
+    # checked whatever the method uses it, so that a bad value never passes unnoticed
+    time_scale = v.real_scalar("time_scale", time_scale, low=0.0, low_open=True)
     if isinstance(rank_tol, str):
         v.choice("rank_tol", rank_tol, ("auto",))
     else:
@@ -254,7 +258,6 @@ def fit_rom(
                 f"method={method!r} fits spectra on the imaginary axis only, but tm is sampled at "
                 f"s = a + i omega with a = tm.abscissa = {tm.abscissa:g} 1/s (exponential window); "
                 "use method='vf', which fits any sample points")
-        time_scale = v.real_scalar("time_scale", time_scale, low=0.0, low_open=True)
         if lag_poles is not None:
             beta = v.real_array("lag_poles", np.atleast_1d(lag_poles), ndim=1)
             orders = [beta.size]

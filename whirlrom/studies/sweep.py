@@ -244,19 +244,8 @@ class FlutterSweep(v.FrozenPickle, _eigen.EigenvalueMeasures):
                     f.filename,
                     f"eigenvalues {lam.shape} do not match {speeds.size} speeds x {len(labels)} modes",
                 )
-            pts = [FlutterPoint(**dict(p)) for p in wio.read_json_attr(f, "flutter_points")]
-            fails = [(float(a), str(b)) for a, b in wio.read_json_attr(f, "failures")]
-            return cls(
-                method=wio.read_json_attr(f, "method"),
-                case_name=wio.read_json_attr(f, "case_name"),
-                rotor_speeds=speeds,
-                airspeeds=air,
-                eigenvalues=lam,
-                labels=labels,
-                flutter_points=pts,
-                failures=fails,
-                timings=dict(wio.read_json_attr(f, "timings")),
-            )
+            meta = _read_sweep_metadata(f)
+            return cls(rotor_speeds=speeds, airspeeds=air, eigenvalues=lam, labels=labels, **meta)
 
     def mode(self, label: str) -> int:
         """Column of the first tracked mode called ``label``.
@@ -269,6 +258,63 @@ class FlutterSweep(v.FrozenPickle, _eigen.EigenvalueMeasures):
         if label not in self.labels:
             raise ValueError(f"no tracked mode {label!r}; modes are {self.labels}")
         return self.labels.index(label)
+
+
+def _read_sweep_metadata(f) -> dict:
+    """``method``, ``case_name``, ``flutter_points``, ``failures`` and ``timings`` of a sweep
+    file, each checked (:class:`whirlrom.io.InvalidContentError` naming the attribute)."""
+    import dataclasses
+
+    from .. import io as wio
+
+    def bad(name, why):
+        return wio.InvalidContentError(f.filename, f"attribute {name!r}: {why}")
+
+    out = {}
+    for name in ("method", "case_name"):
+        val = wio.read_json_attr(f, name)
+        if not isinstance(val, str):
+            raise bad(name, f"expected a string, got {val!r}")
+        out[name] = val
+    fields = {fl.name: fl for fl in dataclasses.fields(FlutterPoint)}
+    required = {n for n, fl in fields.items() if fl.default is dataclasses.MISSING}
+    raw = wio.read_json_attr(f, "flutter_points")
+    if not isinstance(raw, list | tuple):
+        raise bad("flutter_points", f"expected a list of flutter points, got {raw!r}")
+    points = []
+    for k, p in enumerate(raw):
+        if not isinstance(p, Mapping):
+            raise bad("flutter_points", f"entry {k} must be a mapping of {sorted(fields)}, got {p!r}")
+        unknown, missing = set(p) - set(fields), required - set(p)
+        if unknown or missing:
+            raise bad("flutter_points", f"entry {k}: unknown keys {sorted(unknown)}, missing keys "
+                                        f"{sorted(missing)}; valid keys are {sorted(fields)}")
+        try:
+            pt = FlutterPoint(**dict(p))
+            numbers = [pt.rotor_speed, pt.airspeed, pt.frequency_hz]
+            ok = (all(isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+                      for x in numbers) and isinstance(pt.mode, str) and isinstance(pt.method, str)
+                  and isinstance(pt.onset, bool))
+        except TypeError as exc:
+            raise bad("flutter_points", f"entry {k}: {exc}") from exc
+        if not ok:
+            raise bad("flutter_points", f"entry {k} has values of the wrong type: {dict(p)!r} (finite "
+                                        "numbers rotor_speed, airspeed, frequency_hz; strings mode, method; "
+                                        "bool onset)")
+        points.append(pt)
+    out["flutter_points"] = points
+    raw = wio.read_json_attr(f, "failures")
+    if not isinstance(raw, list | tuple) or not all(
+            isinstance(x, list | tuple) and len(x) == 2 and isinstance(x[0], int | float)
+            and isinstance(x[1], str) for x in raw):
+        raise bad("failures", f"expected a list of [rotor speed (rad/s), message] pairs, got {raw!r}")
+    out["failures"] = [(float(a), b) for a, b in raw]
+    raw = wio.read_json_attr(f, "timings")
+    if not isinstance(raw, Mapping) or not all(isinstance(t, int | float) and not isinstance(t, bool)
+                                            for t in raw.values()):
+        raise bad("timings", f"expected a mapping of stage names to seconds, got {raw!r}")
+    out["timings"] = dict(raw)
+    return out
 
 
 class SweepContext:
