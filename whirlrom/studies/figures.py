@@ -21,7 +21,7 @@ from ..transfer_matrix import TransferMatrix
 
 __all__ = [
     "SpectraComparison", "SweepComparison", "spectra_comparison", "sweep_comparison",
-    "SWEEP_METHODS", "spectra_script", "sweep_script",
+    "SWEEP_METHODS", "spectra_script", "sweep_script", "sweep_method_labels",
 ]
 
 log = logging.getLogger(__name__)
@@ -77,6 +77,40 @@ class SweepComparison:
     errors: dict
     figure: object
     timings: dict = field(default_factory=dict)
+
+
+_BLADE_WORDS = {"rigid": "rigid massless blades", "rigid-mass": "rigid blades with mass",
+                "flap": "flap-hinged blades"}
+
+
+def _blade_words(prop) -> str:
+    words = _BLADE_WORDS.get(prop.blade_model, f"{prop.blade_model} blades")
+    f = getattr(prop.blade, "flap_frequency_hz", None)
+    return f"{prop.n_blades} {words}" + (f" ({f:g} Hz non-rotating flap frequency)" if f else "")
+
+
+def _aero_words(aero) -> str:
+    name = getattr(aero, "name", str(aero))
+    return {"wagner": "Wagner (unsteady) strip aerodynamics",
+            "quasi-steady": "quasi-steady strip aerodynamics"}.get(name, f"{name} aerodynamics")
+
+
+def sweep_method_labels(propeller) -> dict:
+    """Legend names of the sweep methods with the caveats a reader needs for ``propeller``.
+
+    Parameters
+    ----------
+    propeller : Propeller
+        The case's propeller (its blade model decides the Houbolt-Reed caveat).
+
+    Returns
+    -------
+    dict of str -> str
+        Method name -> legend name.
+    """
+    hr = ("Houbolt-Reed (rigid-blade derivatives: no flap dynamics)" if propeller.blade_model == "flap"
+          else "Houbolt-Reed (quasi-steady derivatives)")
+    return {"houbolt_reed": hr, "pk": "pk-method (damping approximate away from zero)"}
 
 
 def _in_plane_error(tm: TransferMatrix, exact: TransferMatrix) -> float:
@@ -163,9 +197,10 @@ def spectra_comparison(
     names = {
         "exact": "exact (MBC linearisation)",
         "pulse": "pulse identification",
-        "harmonic": "harmonic identification",
-        "houbolt_reed": "Houbolt-Reed (Theodorsen)",
-        "rom": f"ROM ({rom.n_states} states)" if rom is not None else "ROM",
+        "harmonic": "harmonic identification (sampled)",
+        "houbolt_reed": ("Houbolt-Reed (Theodorsen; rigid-blade derivatives)" if prop.blade_model == "flap"
+                         else "Houbolt-Reed (quasi-steady derivatives, Theodorsen)"),
+        "rom": f"ROM ({rom.n_states} states, fitted to the pulse spectra)" if rom is not None else "ROM",
     }
     order = [k for k in ("exact", "pulse", "rom", "houbolt_reed", "harmonic") if k in spectra]
     fig = plot_spectra(
@@ -173,7 +208,11 @@ def spectra_comparison(
         entries=list(entries),
         labels=[names[k] for k in order],
         styles=[styles[k] for k in order],
-        title=f"hub transfer spectra, {blade} blades, Wagner, 23 Hz / 100 m/s",
+        reference=0,
+        title=(f"Hub transfer spectra of the reference propeller: {_blade_words(prop)},\n"
+               f"{_aero_words('wagner')}, {op.rpm:.0f} rpm and {op.airspeed:.0f} m/s "
+               "(errors relative to each entry's largest exact magnitude)"),
+        figsize=(11.5, 7.6),
     )
     return SpectraComparison(
         blade=blade, spectra=spectra, errors=errors, rom=rom, figure=fig, timings=timings
@@ -222,7 +261,12 @@ def sweep_comparison(
         timings[method] = time.perf_counter() - t0
     timings.update({f"shared {k}": v for k, v in ctx.timings.items() if k in ("identification", "fit")})
     ordered = [sweeps[m] for m in methods if m in sweeps]
-    fig = plot_sweep(ordered, title=case.name) if ordered else None
+    structure = "pitch/yaw pylon" if hasattr(case.structure, "pivot_distance") else "modal structure"
+    title = ("Coupled modes along the rotor-speed sweep at constant advance ratio "
+             f"J = {case.advance_ratio:.3f}\n{structure}, {_blade_words(case.propeller)}, "
+             f"{_aero_words(case.aero)}")
+    labels = sweep_method_labels(case.propeller)
+    fig = plot_sweep(ordered, title=title, method_labels=labels) if ordered else None
     return SweepComparison(case=case, sweeps=sweeps, errors=errors, figure=fig, timings=timings)
 
 
