@@ -261,8 +261,8 @@ def _sweep(method, labels, freqs_hz, zetas, flutter=(), ratio=0.69):
                     for f, z in zip(freqs_hz, zetas, strict=True)], axis=1)
     pts = [FlutterPoint(rotor_speed=o, airspeed=ratio * o, frequency_hz=fr, mode=m, method=method)
            for o, fr, m in flutter]
-    return FlutterSweep(method=method, case_name="test", rotor_speeds=om, airspeeds=ratio * om, eigenvalues=lam,
-                        labels=tuple(labels), flutter_points=pts)
+    return FlutterSweep(method=method, case_name="test", rotor_speeds=om, airspeeds=ratio * om,
+                        eigenvalues=lam, labels=tuple(labels), flutter_points=pts)
 
 
 def _flap_sweeps():
@@ -284,7 +284,7 @@ def test_sweep_figure_axes_panels_and_flutter_values():
 
     sweeps = _flap_sweeps()
     fig = plot_sweep(sweeps, method_labels={"houbolt_reed": "Houbolt-Reed (rigid-blade derivatives)"})
-    ax_f, ax_d, ax_fp, ax_dp = fig.axes[0], fig.axes[2], fig.axes[1], fig.axes[3]
+    ax_f, ax_d, ax_fp = fig.axes[0], fig.axes[2], fig.axes[1]
     # whirl modes on their own scale, blade modes in their own column
     assert ax_f.get_ylim()[1] < 6.0 and ax_fp.get_ylim()[1] > 60.0
     # secondary abscissas: rpm and airspeed (V = 0.69 Omega) on top of each frequency panel
