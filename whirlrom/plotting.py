@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator, MultipleLocator
+from matplotlib.ticker import MultipleLocator
 
 from . import _validation as v
 from .labels import HUB_DOFS, HUB_LOADS, entry_unit
@@ -455,8 +455,12 @@ def plot_spectra(
                 ax_p.set_ylim(-180.0, 180.0)
                 ax_p.yaxis.set_major_locator(MultipleLocator(90.0))
             else:
-                # tick steps that are multiples of 15, 30, 45 or 90 deg
-                ax_p.yaxis.set_major_locator(MaxNLocator(nbins=6, steps=[1, 1.5, 3, 4.5, 9, 10]))
+                # round tick steps (5, 10, 15, 30, 45, 90, 180 deg ...): about six ticks
+                lo, hi = ax_p.get_ylim()
+                want = (hi - lo) / 6.0
+                step = next((d for d in (5.0, 10.0, 15.0, 30.0, 45.0, 90.0, 180.0, 360.0) if d >= want),
+                            360.0 * np.ceil(want / 360.0))
+                ax_p.yaxis.set_major_locator(MultipleLocator(step))
         elif unwrap is False:
             ax_p.set_ylim(-np.pi, np.pi)
         for ax in (ax_a, ax_p):
@@ -474,7 +478,9 @@ def plot_spectra(
             [handles[k] for k in order],
             [names[k] for k in order],
             loc=loc,
-            ncol=min(len(order), 5),
+            # as many columns as the names fit in the figure's width (about 12 characters per inch)
+            ncol=max(1, min(len(order), 5, int(12 * fig.get_figwidth()
+                                               // max(len(names[k]) + 6 for k in order)))),
             frameon=False,
         )
     if title is not None:
