@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ... import _interrupts
 from .batched import coupled_blocks, critical_modes
 from .critical import MIN_PARTICIPATION, critical_of_modes
 from .parameters import OPERATING, check_parameters, on_sweep_line, operating_point_at, structure_at
@@ -390,6 +391,7 @@ class MapEvaluator:
             try:
                 aero = self.aero(op)
             except Exception as exc:  # noqa: BLE001 - a failing operating point must not lose the map
+                _interrupts.raise_if_interrupted()  # a SIGINT that compiled code turned into an error
                 for k in idx:
                     out.fail(k, f"{type(exc).__name__}: {exc}")
                 continue
@@ -402,6 +404,7 @@ class MapEvaluator:
                     try:
                         out.set(k, *self._single(aero, op, values[k]))
                     except Exception as exc:  # noqa: BLE001 - reported per point
+                        _interrupts.raise_if_interrupted()
                         out.fail(k, f"{type(exc).__name__}: {exc}")
         return out
 
