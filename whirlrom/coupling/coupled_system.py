@@ -218,7 +218,7 @@ def participation(V: np.ndarray) -> np.ndarray:
         warnings.warn(
             f"the state matrix is (nearly) defective (eigenvector condition number "
             f"{condV:.2e}); participation factors and mode labels are unreliable near this "
-            "coalescence.", AssumptionWarning, stacklevel=3,
+            "coalescence.", AssumptionWarning, stacklevel=v.user_stacklevel(),
         )
         W = np.linalg.pinv(V)
     else:
@@ -349,7 +349,7 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
             warnings.warn(
                 f"the propeller model was built at {own} but the coupled system uses {self.op} "
                 "(gyroscopic matrix and hub model then belong to different flight conditions).",
-                AssumptionWarning, stacklevel=3,
+                AssumptionWarning, stacklevel=v.user_stacklevel(),
             )
         v.choice("hysteretic", self.hysteretic, ("viscous", "ignore"))
         Phi = np.asarray(st.Phi, float)
@@ -369,7 +369,7 @@ class CoupledSystem(_eigen.EigenvalueMeasures):
                 f"structural (hysteretic) damping g = {g} is ignored by the state-space "
                 "eigenproblem (hysteretic='ignore'); use hysteretic='viscous' for the equivalent "
                 "viscous damping, or the pk/g solvers for i g K.",
-                AssumptionWarning, stacklevel=3,
+                AssumptionWarning, stacklevel=v.user_stacklevel(),
             )
 
     # ------------------------------------------------------------------ assembly

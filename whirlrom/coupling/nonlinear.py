@@ -375,7 +375,7 @@ class CoupledPropellerModel:
                 f"(X0 = {np.round(X0, 8)}); the coupled trim is not a constant state and the "
                 "Floquet linearisation about it is approximate",
                 AssumptionWarning,
-                stacklevel=2,
+                stacklevel=v.user_stacklevel(),
             )
         z0 = np.concatenate([q0, np.zeros(self.n_dofs), tr.states, np.zeros(self.n_controller_states)])
         return CoupledTrim(op=op, z=z0, q=q0, hub_loads=tr.hub_loads)

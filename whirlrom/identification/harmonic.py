@@ -319,7 +319,7 @@ def harmonic_columns(model, op, harmonic: Harmonic, dofs, omega, *, decay_rate: 
                 f"omega = {omega[k]:.6g} rad/s (first/last half amplitudes differ by {sp[k]:.2e} > "
                 f"periodicity_tol = {harmonic.periodicity_tol:g}); the transient has not died out: "
                 f"raise settle_time (now {settle:.4g} s) or n_periods",
-                IdentificationWarning, stacklevel=3,
+                IdentificationWarning, stacklevel=v.user_stacklevel(),
             )
         log.info("harmonic %s: A = %.3g, %d frequencies, settle %.4g s", dof, amp, omega.size, settle)
     return HarmonicColumns(omega=omega, columns=cols, settle_error=spreads, settle_time=settle,

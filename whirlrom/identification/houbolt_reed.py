@@ -575,14 +575,14 @@ def houbolt_reed(
             "real linearisation are missing). Use the design advance ratio and zero incidence, "
             "or the PropellerModel linearisation.",
             AssumptionWarning,
-            stacklevel=2,
+            stacklevel=v.user_stacklevel(),
         )
     if propeller.drag_coefficient > 0:
         warnings.warn(
             f"profile drag (drag_coefficient = {propeller.drag_coefficient}) is ignored by the "
             "Houbolt-Reed derivatives",
             AssumptionWarning,
-            stacklevel=2,
+            stacklevel=v.user_stacklevel(),
         )
     if propeller.has_mass or propeller.blade.n_dofs:
         logger.info(

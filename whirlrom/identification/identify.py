@@ -307,7 +307,7 @@ def identify(
                 f"and cannot be transformed: use Pulse(exponential_window=a) with a > max Re p = "
                 f"{p_max:.4g} 1/s (a ~ {3 * p_max:.3g} keeps the growth inside the record small); "
                 "the spectra are then H(a + i omega)",
-                StabilityWarning, stacklevel=2,
+                StabilityWarning, stacklevel=v.user_stacklevel(),
             )
         else:
             growth = p_max * math.log(1.0 / excitation.decay_tol) / (a - p_max)
@@ -316,7 +316,7 @@ def identify(
                     f"the isolated propeller is unstable at {op} ({where}); with exponential_window = "
                     f"{a:g} 1/s the unwindowed response grows by e^{growth:.1f} before the windowed "
                     f"one decays, leaving the linear range: raise the window to a > {3 * p_max:.3g} 1/s",
-                    StabilityWarning, stacklevel=2,
+                    StabilityWarning, stacklevel=v.user_stacklevel(),
                 )
             else:
                 log.info("unstable propeller (max Re p = %.4g 1/s) identified through the window a = %g",
@@ -376,7 +376,7 @@ def identify(
                     f"spectra at full and half amplitude differ, estimated nonlinearity error "
                     f"{lin_err[d]:.2e} (entry {HUB_LOADS[i]}/{d}) > linearity_tol = {linearity_tol:g}; "
                     "reduce the amplitude or use a symmetric pulse (Pulse(symmetric=True))",
-                    IdentificationWarning, stacklevel=2,
+                    IdentificationWarning, stacklevel=v.user_stacklevel(),
                 )
         diagnostics["linearity_error"] = lin_err
 

@@ -464,7 +464,7 @@ class PropellerModel:
                 "have positive real parts; its transfer matrix is not the response of a decaying "
                 "pulse (use an exponential window, or check the blade parameters)",
                 StabilityWarning,
-                stacklevel=2,
+                stacklevel=v.user_stacklevel(),
             )
         return lin
 

@@ -362,7 +362,7 @@ def fit_rom(
         warnings.warn(
             f"fit_rom({method!r}): per-entry relative error {err:.3g} exceeds tol={tol:g} "
             f"(worst entry {o}/{i}, {poles.size} poles, {ss.n_states} states); {advice}.",
-            FitWarning, stacklevel=2)
+            FitWarning, stacklevel=v.user_stacklevel())
     bad = poles[_unstable(poles)]
     if bad.size:
         far = np.abs(bad) > 10.0 * float(np.max(np.abs(s)))
@@ -372,7 +372,7 @@ def fit_rom(
             f"fit_rom({method!r}): the ROM has {bad.size} unstable pole(s), e.g. {bad[0]:.4g} 1/s: "
             "it predicts an unstable isolated propeller. If the propeller is known to be stable, "
             f"refit with stable=True, fewer poles, or spectra with less noise.{hint}",
-            StabilityWarning, stacklevel=2)
+            StabilityWarning, stacklevel=v.user_stacklevel())
     return rom
 
 

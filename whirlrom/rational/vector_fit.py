@@ -823,7 +823,7 @@ def vector_fit(
             f"(|a| > {_FAR:g} max|s| = {_FAR * s0:.3g} 1/s, e.g. {far[0]:.3g}); the data cannot "
             "identify them and they usually stand in for a missing polynomial term, but they make "
             "a state-space model unstable. Try a higher polynomial_order, or stable=True if the "
-            "system is known to be stable.", FitWarning, stacklevel=2)
+            "system is known to be stable.", FitWarning, stacklevel=v.user_stacklevel())
     if result.relative_error > tol:
         why = (f"the largest order ({max_poles} poles, or what the {n} samples allow) was reached"
                if auto and hit_max else f"with {result.n_poles} poles")
@@ -832,7 +832,7 @@ def vector_fit(
             f"tol={tol:.3g} ({why}; worst entry max-error {result.max_error_per_entry.max():.3g}). "
             "Try more poles (or n_poles='auto'), a polynomial_order (0..2) if the data do not "
             "vanish at high frequency, stable=False if the data may hold unstable poles, or "
-            "weights/entry_weights to balance the entries.", FitWarning, stacklevel=2)
+            "weights/entry_weights to balance the entries.", FitWarning, stacklevel=v.user_stacklevel())
     return result
 
 

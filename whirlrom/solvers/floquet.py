@@ -171,7 +171,11 @@ def _structural_shares(coupled, op, lam, shapes):
         if cs.state_labels[2 * n:] == tuple(f"prop.{s}" for s in pm.multiblade_state_names):
             M = np.asarray(coupled.structure.M, float)
             D = cs._viscous()
-            return mode_names.shares_from_state_space(lam, shapes, W, cs._input_matrix(),
+            B_Q = cs._input_matrix()
+            # a controller's states follow the propeller's; a structural force does not drive
+            # them directly, so their rows of B_Q are zero (the feedback is in the eigenvectors)
+            B_Q = np.vstack([B_Q, np.zeros((coupled.n_controller_states, n))])
+            return mode_names.shares_from_state_space(lam, shapes, W, B_Q,
                                                       lambda x: 2.0 * x * M + D)
     sigma = np.einsum("ki,ik->i", shapes[: 2 * n], W[:, : 2 * n])
     dof = shapes[:n] * W[:, :n].T + shapes[n: 2 * n] * W[:, n: 2 * n].T

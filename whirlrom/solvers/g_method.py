@@ -191,7 +191,7 @@ def g_method(structure, spectra, op: OperatingPoint | None = None, *, omega=None
                     warnings.warn(
                         f"g-method: branch {b} between {w0:.6g} and {w1:.6g} rad/s could not be "
                         "refined (branch switching inside the bracket); linear interpolation "
-                        "kept. Use a finer omega grid.", WhirlromWarning, stacklevel=2,
+                        "kept. Use a finer omega grid.", WhirlromWarning, stacklevel=v.user_stacklevel(),
                     )
             roots.append(complex(s_lin.real, ws))
             vecs.append(u_lin)

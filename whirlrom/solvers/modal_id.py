@@ -183,7 +183,7 @@ def _finish(z: np.ndarray, Y: np.ndarray, real: bool, dt: float, sv: np.ndarray,
     if np.any(np.abs(lam.imag) > 0.95 * fny):
         warnings.warn(
             f"{method}: poles within 5 % of the Nyquist frequency {fny / (2 * math.pi):.6g} Hz; "
-            "sample faster or lower the order.", IdentificationWarning, stacklevel=3,
+            "sample faster or lower the order.", IdentificationWarning, stacklevel=v.user_stacklevel(),
         )
     scale = max(float(np.max(np.abs(lam))), 1e-300)
     if real:
@@ -199,7 +199,7 @@ def _finish(z: np.ndarray, Y: np.ndarray, real: bool, dt: float, sv: np.ndarray,
             warnings.warn(
                 f"{method}: the identified poles of a real record are not in conjugate pairs "
                 f"({n_unpaired:+d}); the order is probably odd or too high.",
-                IdentificationWarning, stacklevel=3,
+                IdentificationWarning, stacklevel=v.user_stacklevel(),
             )
     else:
         poles, res = lam, R

@@ -268,7 +268,7 @@ def pk_solve(
                 f"pk: mode {j} (start {p0[j]:.6g} 1/s) {msg}; last root {pj:.6g} 1/s. Widen the "
                 "band, give a better initial guess, or use relaxation < 1.",
                 WhirlromWarning,
-                stacklevel=2,
+                stacklevel=v.user_stacklevel(),
             )
         P[j], U[:, j], its[j], conv[j] = pj, uu, it, ok
     if mats.below_band:
@@ -276,7 +276,7 @@ def pk_solve(
             f"pk: a root fell below the tabulated band (omega_min = {mats.lo:.6g} rad/s); "
             "the spectra were evaluated at the band edge there.",
             AssumptionWarning,
-            stacklevel=2,
+            stacklevel=v.user_stacklevel(),
         )
     _warn_duplicates(P, U, "pk")
     U = _normalise(U)
@@ -318,7 +318,7 @@ def _warn_duplicates(P: np.ndarray, U: np.ndarray, who: str) -> None:
                     f"{who}: modes {i} and {j} converged to the same root {P[i]:.6g} 1/s "
                     "(mode switching); refine the sweep or pass better initial guesses.",
                     WhirlromWarning,
-                    stacklevel=3,
+                    stacklevel=v.user_stacklevel(),
                 )
 
 

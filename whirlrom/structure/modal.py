@@ -171,7 +171,7 @@ def check_mass(M: np.ndarray, name: str = "M") -> None:
             f"from {lam.min():.3e} to {lam.max():.3e}): the coupled eigenproblem loses about "
             f"{math.log10(cond):.0f} of the 16 significant digits. Check the units of the coordinates, "
             "or mass-normalise the modes",
-            ConditioningWarning, stacklevel=3,
+            ConditioningWarning, stacklevel=v.user_stacklevel(),
         )
 
 
@@ -301,7 +301,7 @@ class ModalStructure:
                     "gyro is not skew-symmetric: its symmetric part acts as rotor-speed-"
                     "dependent viscous damping, not as a gyroscopic (energy-neutral) coupling. "
                     "Check the sign convention G = Omega * gyro on the left-hand side.",
-                    AssumptionWarning, stacklevel=2,
+                    AssumptionWarning, stacklevel=v.user_stacklevel(),
                 )
             gyro = v.frozen_array(gyro)
         if dofs is None:

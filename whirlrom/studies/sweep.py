@@ -670,7 +670,7 @@ def flutter_sweep(
             f"{method} sweep of {case.name or 'case'}: {len(failures)} point(s) failed and were skipped "
             f"(first: {failures[0][0]:.4g} rad/s, {failures[0][1]})",
             WhirlromWarning,
-            stacklevel=2,
+            stacklevel=v.user_stacklevel(),
         )
     points.sort(key=lambda p: p.rotor_speed)
     return FlutterSweep(

@@ -279,7 +279,7 @@ def stability_map(
             f"stability map ({method}) of {case.name or 'case'}: {len(failures)} point(s) or "
             f"crossing(s) failed and were left out (first at ({failures[0][0]:.6g}, "
             f"{failures[0][1]:.6g}): {failures[0][2]})",
-            WhirlromWarning, stacklevel=3,  # the caller, past the blas_confined wrapper
+            WhirlromWarning, stacklevel=v.user_stacklevel(),  # the caller, past the blas_confined wrapper
         )
     return StabilityMap(
         method=method, case_name=case.name, x_name=x_name, y_name=y_name,
