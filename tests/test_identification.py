@@ -301,6 +301,24 @@ def test_harmonic_samples_match_exact_and_pulse_flap(op):
     _check_harmonic("flap", op)
 
 
+def test_harmonic_settling_check_fires_on_a_transient_not_on_round_off(op):
+    """The settling check warns when the transient is cut short (Wagner lag states, settle time
+    far below their decay time) and stays silent on a model without states, whose vanishing
+    entries carry only the round-off of the trim-load subtraction (~eps |F_trim| / A)."""
+    w = np.array([0.0, 2 * math.pi * 5.0, 2 * math.pi * 15.0])
+    with pytest.warns(IdentificationWarning, match="not periodic"):
+        identify(_model("rigid"), op, Harmonic(omega=w, settle_time=1e-3), dofs=("theta",), mirror=False)
+    stateless = PropellerModel(ref.propeller("rigid"), "quasi-steady")
+    assert stateless.n_states == 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", IdentificationWarning)
+        tm = identify(stateless, op, Harmonic(omega=w), dofs=("y", "theta"), mirror=False)
+    spread = max(float(np.max(e)) for e in tm.provenance["diagnostics"]["settle_error"].values())
+    # observed 1.9e-6 (integration and trim-subtraction round-off); 1e-5 = 5x, the
+    # warning threshold periodicity_tol is 1e-4
+    assert spread <= 1e-5, spread
+
+
 # ----------------------------------------------------------------------------------------
 # 3. mirrored columns against directly identified ones
 # ----------------------------------------------------------------------------------------
