@@ -191,7 +191,7 @@ def g_method(structure, spectra, op: OperatingPoint | None = None, *, omega=None
                     warnings.warn(
                         f"g-method: branch {b} between {w0:.6g} and {w1:.6g} rad/s could not be "
                         "refined (branch switching inside the bracket); linear interpolation "
-                        "kept. Use a finer omega grid.", WhirlromWarning, stacklevel=2,
+                        "kept. Use a finer omega grid.", WhirlromWarning, stacklevel=v.user_stacklevel(),
                     )
             roots.append(complex(s_lin.real, ws))
             vecs.append(u_lin)
@@ -206,13 +206,13 @@ def g_method(structure, spectra, op: OperatingPoint | None = None, *, omega=None
         br = np.array(branches, int)[order]
         cr = np.array(cross, int)[order]
         mats = _PKMatrices(structure, aero, op.rotor_speed)
-        labels = _labels(structure, P, Uv, mats)
+        labels, sigma = _labels(structure, P, Uv, mats)
     else:
         P = np.zeros(0, complex)
         Uv = np.zeros((n, 0), complex)
         br = cr = np.zeros(0, int)
-        labels = ()
+        labels, sigma = (), np.zeros(0, complex)
     if np.any(cr == 1):
         logger.info("g-method: %d root(s) with rising Im(sigma) crossing", int(np.sum(cr == 1)))
-    return _modes(structure, P, Uv, labels, "g", diagnostics={"branch": br, "crossing": cr},
+    return _modes(structure, P, Uv, labels, "g", sigma=sigma, diagnostics={"branch": br, "crossing": cr},
                   details={"omega": grid, "sigma": sig})

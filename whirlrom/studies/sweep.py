@@ -36,6 +36,7 @@ import math
 import time
 import warnings
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -243,19 +244,8 @@ class FlutterSweep(v.FrozenPickle, _eigen.EigenvalueMeasures):
                     f.filename,
                     f"eigenvalues {lam.shape} do not match {speeds.size} speeds x {len(labels)} modes",
                 )
-            pts = [FlutterPoint(**dict(p)) for p in wio.read_json_attr(f, "flutter_points")]
-            fails = [(float(a), str(b)) for a, b in wio.read_json_attr(f, "failures")]
-            return cls(
-                method=wio.read_json_attr(f, "method"),
-                case_name=wio.read_json_attr(f, "case_name"),
-                rotor_speeds=speeds,
-                airspeeds=air,
-                eigenvalues=lam,
-                labels=labels,
-                flutter_points=pts,
-                failures=fails,
-                timings=dict(wio.read_json_attr(f, "timings")),
-            )
+            meta = _read_sweep_metadata(f)
+            return cls(rotor_speeds=speeds, airspeeds=air, eigenvalues=lam, labels=labels, **meta)
 
     def mode(self, label: str) -> int:
         """Column of the first tracked mode called ``label``.
@@ -268,6 +258,63 @@ class FlutterSweep(v.FrozenPickle, _eigen.EigenvalueMeasures):
         if label not in self.labels:
             raise ValueError(f"no tracked mode {label!r}; modes are {self.labels}")
         return self.labels.index(label)
+
+
+def _read_sweep_metadata(f) -> dict:
+    """``method``, ``case_name``, ``flutter_points``, ``failures`` and ``timings`` of a sweep
+    file, each checked (:class:`whirlrom.io.InvalidContentError` naming the attribute)."""
+    import dataclasses
+
+    from .. import io as wio
+
+    def bad(name, why):
+        return wio.InvalidContentError(f.filename, f"attribute {name!r}: {why}")
+
+    out = {}
+    for name in ("method", "case_name"):
+        val = wio.read_json_attr(f, name)
+        if not isinstance(val, str):
+            raise bad(name, f"expected a string, got {val!r}")
+        out[name] = val
+    fields = {fl.name: fl for fl in dataclasses.fields(FlutterPoint)}
+    required = {n for n, fl in fields.items() if fl.default is dataclasses.MISSING}
+    raw = wio.read_json_attr(f, "flutter_points")
+    if not isinstance(raw, list | tuple):
+        raise bad("flutter_points", f"expected a list of flutter points, got {raw!r}")
+    points = []
+    for k, p in enumerate(raw):
+        if not isinstance(p, Mapping):
+            raise bad("flutter_points", f"entry {k} must be a mapping of {sorted(fields)}, got {p!r}")
+        unknown, missing = set(p) - set(fields), required - set(p)
+        if unknown or missing:
+            raise bad("flutter_points", f"entry {k}: unknown keys {sorted(unknown)}, missing keys "
+                                        f"{sorted(missing)}; valid keys are {sorted(fields)}")
+        try:
+            pt = FlutterPoint(**dict(p))
+            numbers = [pt.rotor_speed, pt.airspeed, pt.frequency_hz]
+            ok = (all(isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+                      for x in numbers) and isinstance(pt.mode, str) and isinstance(pt.method, str)
+                  and isinstance(pt.onset, bool))
+        except TypeError as exc:
+            raise bad("flutter_points", f"entry {k}: {exc}") from exc
+        if not ok:
+            raise bad("flutter_points", f"entry {k} has values of the wrong type: {dict(p)!r} (finite "
+                                        "numbers rotor_speed, airspeed, frequency_hz; strings mode, method; "
+                                        "bool onset)")
+        points.append(pt)
+    out["flutter_points"] = points
+    raw = wio.read_json_attr(f, "failures")
+    if not isinstance(raw, list | tuple) or not all(
+            isinstance(x, list | tuple) and len(x) == 2 and isinstance(x[0], int | float)
+            and isinstance(x[1], str) for x in raw):
+        raise bad("failures", f"expected a list of [rotor speed (rad/s), message] pairs, got {raw!r}")
+    out["failures"] = [(float(a), b) for a, b in raw]
+    raw = wio.read_json_attr(f, "timings")
+    if not isinstance(raw, Mapping) or not all(isinstance(t, int | float) and not isinstance(t, bool)
+                                            for t in raw.values()):
+        raise bad("timings", f"expected a mapping of stage names to seconds, got {raw!r}")
+    out["timings"] = dict(raw)
+    return out
 
 
 class SweepContext:
@@ -419,7 +466,10 @@ def _pad(c: Modes, k: int):
     return lam, shp
 
 
-_PROPELLER_LABELS = ("propeller", "regressive flap", "progressive flap", "collective flap")
+def _is_propeller(label: str) -> bool:
+    from ..coupling.mode_names import is_propeller_label
+
+    return is_propeller_label(label)
 
 
 def _match_cost(ref, ref_shapes, ref_labels, c: Modes) -> np.ndarray:
@@ -434,8 +484,8 @@ def _match_cost(ref, ref_shapes, ref_labels, c: Modes) -> np.ndarray:
     labels = list(c.labels) + ["lost"] * (cl.size - len(c.labels))
     den = np.maximum(np.maximum(np.abs(ref)[:, None], np.abs(cl)[None, :]), 1e-12)
     cost = np.abs(ref[:, None] - cl[None, :]) / den
-    struct_ref = np.array([lab not in _PROPELLER_LABELS for lab in ref_labels])
-    struct_c = np.array([lab not in _PROPELLER_LABELS and lab != "lost" for lab in labels])
+    struct_ref = np.array([not _is_propeller(lab) for lab in ref_labels])
+    struct_c = np.array([not _is_propeller(lab) and lab != "lost" for lab in labels])
     both = struct_ref[:, None] & struct_c[None, :]
     if np.any(both):
         cost = cost + np.where(both, 1.0 - mac(ref_shapes, cs), 0.0)
@@ -509,13 +559,17 @@ def flutter_sweep(
     FlutterSweep
         A failing point is reported in ``failures`` and the rest of the sweep is kept.
     """
+    if not isinstance(case, WhirlCase):
+        raise TypeError(f"case must be a whirlrom.WhirlCase, got {type(case).__name__}")
     entry = get_method(method)
     ctx = context if context is not None else SweepContext(case)
     if ctx.case is not case:
         raise ValueError("context belongs to another case")
-    speeds = np.asarray(case.rotor_speeds if rotor_speeds is None else rotor_speeds, float)
-    if speeds.ndim != 1 or speeds.size < 2 or np.any(np.diff(speeds) <= 0) or np.any(speeds <= 0):
-        raise ValueError(f"rotor_speeds must be >= 2 positive increasing values (rad/s), got {speeds}")
+    if options is not None and not isinstance(options, Mapping):
+        raise TypeError(f"options must be a mapping of the {method} solver's keyword arguments or None, "
+                        f"got {options!r} ({type(options).__name__})")
+    speeds = v.increasing_array("rotor_speeds", case.rotor_speeds if rotor_speeds is None else rotor_speeds,
+                                low=0.0, low_open=True, min_size=2, units="rad/s")
     damping_max = v.real_scalar("damping_max", damping_max, low=0.0)
     if flutter_rtol is None:
         flutter_rtol = entry.flutter_rtol
@@ -616,7 +670,7 @@ def flutter_sweep(
             f"{method} sweep of {case.name or 'case'}: {len(failures)} point(s) failed and were skipped "
             f"(first: {failures[0][0]:.4g} rad/s, {failures[0][1]})",
             WhirlromWarning,
-            stacklevel=2,
+            stacklevel=v.user_stacklevel(),
         )
     points.sort(key=lambda p: p.rotor_speed)
     return FlutterSweep(
