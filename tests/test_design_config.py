@@ -244,6 +244,8 @@ def test_command_equals_the_python_api(tmp_path, api_optimum, capsys):
     got = json.loads(out.read_text())
     ref = api_optimum
     assert ref.success and got["status"] == "optimal" and got["case"] == "reference rigid, wagner"
+    assert got["whirlrom_kind"] == "MarginOptimum" and got["whirlrom_version"] == whirlrom.__version__
+    assert got["schema_version"] == 1 and got["created"].endswith("+00:00")
     # the same problem on the same (deterministic) identified ROM: the same optimum (observed
     # identical to the last digit)
     assert got["stiffness_pitch"] == pytest.approx(ref.parameters["stiffness_pitch"], rel=1e-12)

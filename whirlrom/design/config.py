@@ -62,8 +62,10 @@ def run_optimize(case, settings, *, out=None, context=None, progress: bool = Fal
         ``[optimize]`` table (``tomllib`` output), checked against the schema by
         :func:`whirlrom.config.read_optimize_table`.
     out : str or os.PathLike, optional
-        JSON file for the result (``"case"`` and :meth:`MarginOptimum.to_dict`), written
-        atomically; its folder must exist.
+        JSON file for the result, written atomically (its folder must exist): the header of
+        whirlrom's files (``whirlrom_kind`` ``"MarginOptimum"``, ``schema_version``,
+        ``whirlrom_version``, ``created``), ``"case"``, then :meth:`MarginOptimum.to_dict`
+        (parameters in SI units).
     context : SweepContext, optional
         Shares identified spectra and ROMs.
     progress : bool
@@ -96,5 +98,19 @@ def run_optimize(case, settings, *, out=None, context=None, progress: bool = Fal
             raise ValueError(f"out: the output folder {str(out.parent)!r} does not exist")
     result = optimize_margins(case, **arguments, context=context, progress=progress)
     if out is not None:
-        write_json(out, {"case": case.name, **result.to_dict()})
+        write_json(out, {**_header("MarginOptimum"), "case": case.name, **result.to_dict()})
     return result
+
+
+# version of the layout of the JSON results written here (raise it when a key changes meaning)
+_SCHEMA_VERSION = 1
+
+
+def _header(kind: str) -> dict:
+    """The header keys of whirlrom's files (as the HDF5 root attributes of :mod:`whirlrom.io`)."""
+    import datetime as dt
+
+    from .._version import __version__
+
+    return {"whirlrom_kind": kind, "schema_version": _SCHEMA_VERSION, "whirlrom_version": __version__,
+            "created": dt.datetime.now(dt.UTC).isoformat(timespec="seconds")}
