@@ -40,7 +40,10 @@ print(json.dumps({{"env": [env_before, env_after], "pools": [pools_before, pools
 
 
 def _blas_threads() -> list[int]:
-    return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+    # single-threaded builds (threading layer "disabled", e.g. the OpenBLAS that SCS brings in
+    # with cvxpy) stay at one thread whatever the limit: nothing to confine there
+    return [i["num_threads"] for i in threadpool_info()
+            if i["user_api"] == "blas" and i.get("threading_layer") != "disabled"]
 
 
 def _fresh_env(**extra) -> dict:
