@@ -25,7 +25,7 @@ PACKAGE_DIR = Path(whirlrom.__file__).resolve().parent
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     # lowest first; a module is in the layer of its longest matching prefix
     ("base", ("whirlrom._validation", "whirlrom._eigen", "whirlrom._threads", "whirlrom._version",
-              "whirlrom.warnings", "whirlrom.labels", "whirlrom.io")),
+              "whirlrom.warnings", "whirlrom.labels", "whirlrom.io", "whirlrom.cache", "whirlrom.parallel")),
     ("parameters", ("whirlrom.propeller", "whirlrom.aero", "whirlrom.blades")),
     ("hub models", ("whirlrom.hub_model", "whirlrom.modes", "whirlrom.transfer_matrix")),
     ("model", ("whirlrom.model",)),

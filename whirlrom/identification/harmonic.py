@@ -29,13 +29,14 @@ import math
 import warnings
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
 from .. import _validation as v
 from ..labels import HUB_DOFS, entry_scales
+from ..model.hub_motion import ShapedMotion
+from ..model.propeller_model import INTEGRATION_METHODS
 from ..warnings import IdentificationWarning
-from .pulse import _normalize_amplitude, _simulate, _single_dof_motion, resolve_amplitude
+from .pulse import _normalize_amplitude, _simulate, resolve_amplitude
 
 __all__ = ["Harmonic", "HarmonicColumns", "harmonic_columns", "harmonic_response"]
 
@@ -71,6 +72,8 @@ class Harmonic:
         CVODES relative tolerance.
     atol_factor : float
         CVODES absolute tolerance per unit amplitude (``atol = atol_factor * A``).
+    integrator : {'bdf', 'adams'}
+        CVODES method (see :class:`~whirlrom.identification.pulse.Pulse`).
     settle_tol : float
         Transient level left at ``settle_time`` (default 1e-7) for the automatic settle time.
     periodicity_tol : float
@@ -87,6 +90,7 @@ class Harmonic:
     samples_per_period: int = 32
     rtol: float = 1e-10
     atol_factor: float = 1e-10
+    integrator: str = "bdf"
     settle_tol: float = 1e-7
     periodicity_tol: float = 1e-4
 
@@ -106,6 +110,7 @@ class Harmonic:
         set_(self, "samples_per_period", v.integer("samples_per_period", self.samples_per_period, low=4))
         set_(self, "rtol", v.real_scalar("rtol", self.rtol, low=0.0, low_open=True, high=1e-3))
         set_(self, "atol_factor", v.real_scalar("atol_factor", self.atol_factor, low=0.0, low_open=True))
+        set_(self, "integrator", v.choice("integrator", self.integrator, INTEGRATION_METHODS))
         set_(self, "settle_tol",
              v.real_scalar("settle_tol", self.settle_tol, low=0.0, high=1.0, low_open=True, high_open=True))
         set_(self, "periodicity_tol",
@@ -154,7 +159,7 @@ class Harmonic:
                 self.amplitude if isinstance(self.amplitude, float) else dict(self.amplitude)),
             "n_periods": self.n_periods, "settle_time": self.settle_time,
             "samples_per_period": self.samples_per_period, "rtol": self.rtol,
-            "atol_factor": self.atol_factor, "settle_tol": self.settle_tol,
+            "atol_factor": self.atol_factor, "integrator": self.integrator, "settle_tol": self.settle_tol,
             "periodicity_tol": self.periodicity_tol,
         }
 
@@ -216,10 +221,9 @@ def harmonic_response(model, op, harmonic: Harmonic, dof: str, omega: float, amp
         ta = 2.0 * settle_time + np.arange(_STATIC_SAMPLES) * (settle_time / (4 * _STATIC_SAMPLES))
         runs = []
         for sign in (1.0, -1.0):
-            motion = _single_dof_motion(
-                j, lambda ts, sg=sign: sg * amplitude * (1.0 - ca.exp(-((ts / tau) ** 2))))
+            motion = ShapedMotion("ramp", (tau,), sign * amplitude, dof=dof)
             runs.append(_simulate(model, op, motion, np.concatenate([[0.0], ta]), rtol=harmonic.rtol,
-                                  atol=atol, label=label))
+                                  atol=atol, label=label, method=harmonic.integrator))
         u = 0.5 * (runs[0].hub_motion[1:, j] - runs[1].hub_motion[1:, j])
         y = 0.5 * (runs[0].perturbation_loads[1:] - runs[1].perturbation_loads[1:])
         H = y.mean(axis=0) / u.mean()
@@ -230,9 +234,9 @@ def harmonic_response(model, op, harmonic: Harmonic, dof: str, omega: float, amp
     spp = harmonic.samples_per_period
     n = harmonic.n_periods * spp
     ta = settle_time + np.arange(n) * (period / spp)
-    motion = _single_dof_motion(j, lambda ts: amplitude * ca.sin(omega * ts))
+    motion = ShapedMotion("sine", (omega,), amplitude, dof=dof)
     res = _simulate(model, op, motion, np.concatenate([[0.0], ta]), rtol=harmonic.rtol,
-                    atol=atol, label=label)
+                    atol=atol, label=label, method=harmonic.integrator)
     u, y = res.hub_motion[1:, j], res.perturbation_loads[1:]
     e = np.exp(-1j * omega * ta)
 

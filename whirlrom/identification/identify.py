@@ -141,13 +141,12 @@ def _default_omega(excitation: Pulse | Harmonic) -> np.ndarray:
     return band_grid(DEFAULT_BAND_HZ)
 
 
-def _poles(model, op) -> np.ndarray | None:
-    """Poles of the exact linearisation (record length and stability check only)."""
+def _linearisation(model, op):
+    """The exact linearisation (record length and stability check only, never the spectra)."""
     with warnings.catch_warnings():
         # identify() reports instability itself, with identification-specific advice
         warnings.simplefilter("ignore", StabilityWarning)
-        lin = model.linearize(op)
-    return np.asarray(lin.poles())
+        return model.linearize(op)
 
 
 @blas_confined
@@ -267,7 +266,8 @@ def identify(
 
     # ---- stability and the slowest decay (record length / settle time only) ----
     a = excitation.exponential_window if is_pulse else 0.0
-    poles = _poles(model, op)
+    lin = _linearisation(model, op)
+    poles = np.asarray(lin.poles())
     decay_rate = None
     p_max = None
     if poles is not None and poles.size:
@@ -307,7 +307,7 @@ def identify(
 
     # ---- runs ----
     if is_pulse:
-        res = pulse_columns(model, op, excitation, perturbed, w, decay_rate=decay_rate)
+        res = pulse_columns(model, op, excitation, perturbed, w, decay_rate=decay_rate, linear_model=lin)
         cols = res.columns
         durations = {d: r.duration for d, r in res.records.items()}
         n_sim = sum(r.n_simulations for r in res.records.values())

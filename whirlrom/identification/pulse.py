@@ -15,25 +15,48 @@ The response must have decayed inside the record; then the rectangle rule on the
 samples, ``dt sum_n x_n e^{-s t_n}``, equals the transform of the whole response at *any*
 ``s`` up to aliasing from beyond the Nyquist frequency ``1 / (2 dt)`` (the pulse spectrum is
 negligible there: both shapes are analytic, so their spectra decay faster than any power).
-No FFT bins and no interpolation are involved: the transform is a direct DFT-matrix product
-``E[n_omega, n_t] @ x[n_t, 7 n_dof]`` with ``E = dt e^{-s t_n}`` (all perturbed DOFs in one
-product; shorter records are zero-padded, which leaves their transform unchanged), evaluated
-in time blocks (a block of ``e^{-s m dt}`` built once by doubling and shifted by
-``e^{-s t_block}``) so that memory stays bounded for long records. It works on any grid
-(uniform or not, any ``s``); a chirp-z transform would only pay off for grids much longer than
-the reference 1101 samples. Cost: ``n_omega * n_t`` complex multiply-adds per channel, about
-30 ms for the flap model's two records on the reference grid, against ~0.5 s of simulation.
+No bins and no interpolation are involved. On a uniform grid whose spacing divides the
+sampling frequency (the default grid: ``N = 1100 * samples_per_period`` steps per period of
+the spacing) the sum is one FFT of length ``N`` per channel (a real FFT, the record folded
+modulo ``N`` when longer); on any other grid (non-uniform, any ``s``) it is a direct
+DFT-matrix product ``E[n_omega, n_t] @ x[n_t, 7 n_dof]`` with ``E = dt e^{-s t_n}``, in time
+blocks (a block of ``e^{-s m dt}`` built once by doubling and shifted by ``e^{-s t_block}``)
+so that memory stays bounded. Both equal the sum to round-off (about 1e-14 apart); the FFT
+takes about 5 ms for the flap model's records on the reference grid, the product ~50 ms.
+
+Simulation and error budget
+---------------------------
+The runs use :meth:`~whirlrom.model.PropellerModel.simulate_shaped`: the propeller's ODE and
+loads are compiled once per model and pulse shape (trim, operating point, amplitude and pulse
+parameters are inputs of the compiled code), integrators are kept per time grid, and the trim
+per operating point. The target is a worst-entry error of 1e-5 against the exact spectra
+(``docs/verification.md#the-ladder``), shared out as follows, measured on the reference
+propellers (rigid, rigid with mass, flap; 0 and 5 deg; 0.25 to 1.2 times the nominal speed):
+
+- nonlinearity: the symmetric +A/-A pair, below 1e-6 (the one-sided pulse costs 7e-5 to
+  1.3e-4, see *Amplitude*);
+- leakage: the record's first guess keeps the predicted truncation error below
+  ``leakage_tol = 1e-6`` (next section);
+- integration: CVODES's Adams-Moulton method at ``rtol = 3e-8`` leaves 1e-6 to 3.5e-6; the
+  propeller is not stiff at the step sizes an accurate pulse record needs, so the Adams
+  method's higher order takes fewer steps than BDF: it is several times cheaper than the
+  former BDF at ``rtol = 1e-9`` for the same or a smaller error.
 
 Record length
 -------------
-Automatic by default. First guess ``T0 = pulse_end + 1.1 ln(1 / decay_tol) / sigma`` with
-``sigma`` the slowest decay rate of the windowed response (``a - max Re p``; the poles of the
-linearisation are used for this guess and nothing else; ``pulse_end + 0.5 s`` without it).
-The simulated record then decides: its tail (the last 10 %) must be below ``decay_tol`` of
-the peak in every load channel that responds at linear order; otherwise the integration is
-continued from the last state in chunks sized from the decay rate measured between the last
-two tail windows, up to ``max_duration``. A record that still has not decayed is reported
-(``IdentificationWarning``: leakage), as is a user-given ``duration`` that is too short.
+Automatic by default. The first guess comes from the exact linearisation (used for this and
+for the stability check, never for the spectra): its pulse response, integrated exactly in
+modal coordinates (:func:`linear_record_length`), gives the time at which (1) the tail (the
+last 10 % of the record) is below ``decay_tol`` of the peak in every load channel that
+responds at linear order and (2) the part of every entry's transform cut off at the end of
+the record, bounded mode by mode and divided by the pulse spectrum and the entry's scale,
+is below ``leakage_tol``; the longer wins. Without a linearisation the guess is
+``pulse_end + 1.1 ln(1 / decay_tol) / sigma`` with ``sigma`` the slowest decay rate of the
+windowed response (``pulse_end + 0.5 s`` without one). The simulated record then decides: its
+tail must pass (1); otherwise the integration is continued from the last state in chunks
+sized from the decay rate measured between the last two tail windows, up to
+``max_duration``. A record that still has not decayed is reported (``IdentificationWarning``:
+leakage), as is a user-given ``duration`` that is too short.
 
 Exponential window
 ------------------
@@ -57,9 +80,12 @@ in 0..90 Hz, rtol 1e-10, atol 1e-10 A):
 
 The default amplitude is therefore 1e-6 rad for rotations and 1e-6 R (tip radius) for
 translations: about 1e-4 worst-entry error (7.5e-5 rigid, 1.3e-4 flap). ``symmetric=True``
-runs +A and -A and keeps half the difference; the even-order terms cancel and the error
-drops to about 6e-7 at the default amplitude on both reference blades (twice the
-simulations).
+(the default) runs +A and -A and keeps half the difference; the even-order terms cancel and
+the error drops to about 6e-7 at the default amplitude on both reference blades (twice the
+simulations). Measured with the present defaults, the one-sided pulse leaves 7.3e-5 (rigid,
+rigid with mass), 8.6e-5 (rigid, 5 deg), 9.9e-5 (flap, 5 deg), 1.1e-4 (flap, quasi-steady)
+and 1.3e-4 (flap): even-order terms matter on every reference propeller, so the pair stays
+the default; ``symmetric=False`` halves the cost where a 1e-4 error is acceptable.
 """
 
 from __future__ import annotations
@@ -75,14 +101,18 @@ import casadi as ca
 import numpy as np
 
 from .. import _validation as v
-from ..labels import HUB_DOFS, HUB_LOADS, entry_scales, vanishes_by_symmetry  # the last two: re-exported
+from ..labels import HUB_DOFS, entry_scales, vanishes_by_symmetry  # the last two: re-exported
+from ..model.hub_motion import COS_EDGE_FRACTION, ShapedMotion, shape_expression
+from ..model.propeller_model import INTEGRATION_METHODS
 from ..warnings import IdentificationWarning
+from .laplace import laplace_samples
+from .record_length import SIGNIFICANT, TAIL_FRACTION, linear_record_length, significant_channels
 
 __all__ = [
     "Pulse", "PulseColumns", "PulseRecord", "pulse_columns", "pulse_record", "laplace_samples",
     "check_band", "entry_scales", "vanishes_by_symmetry", "resolve_amplitude",
     "DEFAULT_ROTATION_AMPLITUDE", "DEFAULT_TRANSLATION_AMPLITUDE", "PULSE_SHAPES",
-    "DEFAULT_BAND_HZ", "DEFAULT_N_FREQUENCIES", "band_grid",
+    "DEFAULT_BAND_HZ", "DEFAULT_N_FREQUENCIES", "band_grid", "linear_record_length",
 ]
 
 log = logging.getLogger(__name__)
@@ -108,17 +138,14 @@ _START_LEVEL = 1e-12
 # 1-cos pulse: erf edges of width sigma = T_p / 20 keep the motion analytic (the model needs
 # a smooth X(t)); at 19 f_max (the first alias for 20 samples per period) they suppress the
 # spectrum by exp(-2 pi^2 (19/20)^2) ~ 1e-8.
-_COS_EDGE_FRACTION = 1.0 / 20.0
+_COS_EDGE_FRACTION = COS_EDGE_FRACTION
 _COS_EDGE_SIGMAS = 8.0  # erfc(8 / sqrt 2) / 2 ~ 6e-16
-# Load channels below this fraction of the largest peak of the same kind are not used as a
-# decay criterion (their content is round-off), beyond those that vanish by symmetry.
-_SIGNIFICANT = 1e-6
-_TAIL_FRACTION = 0.1  # the tail is the last 10 % of the record
+_SIGNIFICANT = SIGNIFICANT
+_TAIL_FRACTION = TAIL_FRACTION
 _MIN_TAIL_SAMPLES = 8
 _FALLBACK_DECAY_TIME = 0.5  # s, first record beyond the pulse when no decay rate is known
 _MAX_EXTENSIONS = 12
 _U_ZERO = 1e-12  # |U| below this fraction of its peak: the ratio Y/U is undefined
-_BLOCK_ELEMENTS = 1 << 21  # complex entries of one DFT block (32 MB)
 
 
 # ----------------------------------------------------------------------------------------
@@ -232,17 +259,28 @@ class Pulse:
     time_step : float, optional
         Output time step, s; must give a Nyquist frequency above ``f_max_hz``.
     rtol : float
-        CVODES relative tolerance (default 1e-9; tighter tolerances did not change the
-        reference spectra by more than 1e-6).
+        CVODES relative tolerance (default 3e-8 with the Adams method; see the module notes
+        on the error budget).
     atol_factor : float
         CVODES absolute tolerance per unit amplitude: ``atol = atol_factor * A`` (the
         integration runs on the deviation from the trim, whose size scales with A).
+    integrator : {'adams', 'bdf'}
+        CVODES method (:meth:`whirlrom.model.PropellerModel.simulate_shaped`): Adams-Moulton
+        (default; the propeller is not stiff at the output step of a pulse record, and the
+        higher order takes fewer steps at a tight tolerance) or BDF (the default before
+        whirlrom 0.2, with ``rtol=1e-9``).
     decay_tol : float
         Tail level below which the response counts as decayed: max over the last 10 % of the
         record over the peak, per load channel that responds at linear order (see
         ``vanishes_by_symmetry``), after the window. Default 1e-5; the leakage error of an
         entry is of that order or below (a tighter level meets the round-off floor of the
         small-amplitude response and only lengthens the record).
+    leakage_tol : float
+        Budget of the leakage error of the automatic record: its first guess is long enough
+        that the part of every entry's transform cut off at its end, as the linearised model
+        predicts it, stays below this (relative to the entry's scale; see
+        :func:`linear_record_length`). Default 1e-6, a tenth of the spectra's 1e-5 error
+        target.
     max_duration : float
         Upper bound of the automatic record length, s.
     band_ratio : float
@@ -261,9 +299,11 @@ class Pulse:
     symmetric: bool = True
     samples_per_period: float = 20.0
     time_step: float | None = None
-    rtol: float = 1e-9
+    rtol: float = 3e-8
     atol_factor: float = 1e-10
+    integrator: str = "adams"
     decay_tol: float = 1e-5
+    leakage_tol: float = 1e-6
     max_duration: float = 30.0
     band_ratio: float = 0.01
     min_input_ratio: float = 1e-3
@@ -288,7 +328,10 @@ class Pulse:
             set_(self, "time_step", v.real_scalar("time_step", self.time_step, low=0.0, low_open=True))
         set_(self, "rtol", v.real_scalar("rtol", self.rtol, low=0.0, low_open=True, high=1e-3))
         set_(self, "atol_factor", v.real_scalar("atol_factor", self.atol_factor, low=0.0, low_open=True))
+        set_(self, "integrator", v.choice("integrator", self.integrator, INTEGRATION_METHODS))
         set_(self, "decay_tol", v.real_scalar("decay_tol", self.decay_tol, low=0.0, low_open=True, high=1.0))
+        set_(self, "leakage_tol",
+             v.real_scalar("leakage_tol", self.leakage_tol, low=0.0, low_open=True, high=1.0))
         set_(self, "max_duration", v.real_scalar("max_duration", self.max_duration, low=0.0, low_open=True))
         set_(self, "band_ratio",
              v.real_scalar("band_ratio", self.band_ratio, low=0.0, high=1.0, low_open=True, high_open=True))
@@ -363,14 +406,13 @@ class Pulse:
         -------
         casadi expression (or float for a float ``t``)
         """
-        w = self.pulse_width
-        if self.shape == "gaussian":
-            return ca.exp(-((t - self.pulse_start) ** 2) / (2.0 * w**2))
-        sig = _COS_EDGE_FRACTION * w
-        t1 = self.pulse_start
-        gate = 0.25 * (1.0 + ca.erf((t - t1) / (math.sqrt(2.0) * sig))) * (
-            1.0 + ca.erf((t1 + w - t) / (math.sqrt(2.0) * sig)))
-        return 0.5 * (1.0 - ca.cos(2.0 * math.pi * (t - t1) / w)) * gate
+        return shape_expression(self.shape, t, self.shape_parameters)
+
+    @property
+    def shape_parameters(self) -> tuple[float, float]:
+        """Parameters of :func:`whirlrom.model.hub_motion.shape_expression`: ``(centre, width)``
+        of the Gaussian or ``(start, width)`` of the 1-cos pulse, s."""
+        return (self.pulse_start, self.pulse_width)
 
     def amplitude_for(self, dof: str, tip_radius: float) -> float:
         """Pulse amplitude of one hub DOF, m (translations) or rad (rotations).
@@ -398,69 +440,13 @@ class Pulse:
             "width": self.width, "duration": self.duration,
             "exponential_window": self.exponential_window, "symmetric": self.symmetric,
             "samples_per_period": self.samples_per_period, "time_step": self.time_step,
-            "rtol": self.rtol, "atol_factor": self.atol_factor, "decay_tol": self.decay_tol,
+            "rtol": self.rtol, "atol_factor": self.atol_factor, "integrator": self.integrator,
+            "decay_tol": self.decay_tol, "leakage_tol": self.leakage_tol,
             "max_duration": self.max_duration, "band_ratio": self.band_ratio,
             "min_input_ratio": self.min_input_ratio,
             "derived": {"dt": self.step, "pulse_width": self.pulse_width,
                         "pulse_start": self.pulse_start, "pulse_end": self.pulse_end},
         }
-
-
-# ----------------------------------------------------------------------------------------
-# the transform
-# ----------------------------------------------------------------------------------------
-def _exp_block(s: np.ndarray, dt: float, nb: int) -> np.ndarray:
-    """``E[k, m] = exp(-s_k m dt)`` for m < nb by doubling: ``E[:, m + p] = E[:, m] e^{-s p dt}``
-    with a direct exponential for each power of two ``p``, so every entry carries about
-    log2(nb) roundings (~1e-15) instead of nb (recurrence) and costs one complex product."""
-    E = np.empty((s.size, nb), dtype=complex)
-    E[:, 0] = 1.0
-    filled = 1
-    while filled < nb:
-        m = min(filled, nb - filled)
-        np.multiply(E[:, :m], np.exp(-s * (filled * dt))[:, None], out=E[:, filled:filled + m])
-        filled += m
-    return E
-
-
-def laplace_samples(x, dt: float, s, t0: float = 0.0) -> np.ndarray:
-    """Rectangle-rule Laplace transform of uniform samples: ``dt sum_n x_n e^{-s t_n}``.
-
-    With ``t_n = t0 + n dt``. For a record whose content has decayed at both ends and whose
-    spectrum is negligible beyond the Nyquist frequency this equals the continuous
-    transform ``int x(t) e^{-s t} dt`` at any ``s`` (no bins; see the module notes).
-
-    Parameters
-    ----------
-    x : array_like, shape (n_t,) or (n_t, k)
-        Samples (real or complex).
-    dt : float
-        Time step, s.
-    s : array_like, shape (n_s,)
-        Complex (or real) Laplace variable, 1/s; ``s = a + i omega``.
-    t0 : float
-        Time of the first sample, s.
-
-    Returns
-    -------
-    ndarray, complex, shape (n_s,) or (n_s, k)
-    """
-    x = np.asarray(x)
-    one_d = x.ndim == 1
-    if one_d:
-        x = x[:, None]
-    s = np.atleast_1d(np.asarray(s, dtype=complex))
-    n = x.shape[0]
-    nb = int(min(n, max(64, _BLOCK_ELEMENTS // max(s.size, 1))))
-    base = _exp_block(s, dt, nb)  # e^{-s m dt}, m = 0..nb-1
-    xc = x.astype(complex, copy=False)
-    out = np.zeros((s.size, x.shape[1]), dtype=complex)
-    for start in range(0, n, nb):
-        stop = min(start + nb, n)
-        blk = base[:, : stop - start] @ xc[start:stop]
-        out += np.exp(-s * (t0 + start * dt))[:, None] * blk
-    out *= dt
-    return out[:, 0] if one_d else out
 
 
 # ----------------------------------------------------------------------------------------
@@ -474,12 +460,18 @@ def _single_dof_motion(j: int, expr_of_t):
     return motion
 
 
-def _simulate(model, op, motion, t, *, rtol, atol, x0=None, label=""):
-    """``model.simulate`` with failures turned into errors that name the run."""
+def _simulate(model, op, motion, t, *, rtol, atol, x0=None, label="", method="bdf"):
+    """``model.simulate`` (``simulate_shaped`` for a :class:`ShapedMotion`, when the model has
+    it: compiled code, cached integrators) with failures turned into errors that name the run."""
     span = float(t[-1] - t[0])
     max_steps = int(max(100_000, 200 * t.size, 20_000 * span))
+    shaped = isinstance(motion, ShapedMotion) and hasattr(model, "simulate_shaped")
     try:
-        res = model.simulate(op, motion, t, x0=x0, rtol=rtol, atol=atol, max_num_steps=max_steps)
+        if shaped:
+            res = model.simulate_shaped(op, motion, t, x0=x0, rtol=rtol, atol=atol, max_num_steps=max_steps,
+                                        method=method, states="last")
+        else:
+            res = model.simulate(op, motion, t, x0=x0, rtol=rtol, atol=atol, max_num_steps=max_steps)
     except FloatingPointError as exc:
         raise FloatingPointError(
             f"{label}: the simulation produced non-finite hub loads ({exc}); reduce the "
@@ -506,23 +498,13 @@ def _simulate(model, op, motion, t, *, rtol, atol, x0=None, label=""):
     return res
 
 
-def _significant_channels(peaks: np.ndarray, dof: str) -> np.ndarray:
-    """Mask of load channels that respond to ``dof`` at linear order and are not negligible."""
-    mask = np.array([not vanishes_by_symmetry(lab, dof) for lab in HUB_LOADS])
-    for group in (slice(0, 3), slice(3, 6)):
-        p = np.where(mask[group], peaks[group], 0.0)
-        top = p.max()
-        mask[group] &= p > _SIGNIFICANT * top if top > 0 else False
-    return mask
-
-
 def _tail_levels(t, y, a, dof):
     """(tail, previous) levels: max |e^{-a t} y| over the last and the last-but-one tail
     window over the peak, worst significant channel; and the window length (s)."""
     w = np.exp(-a * t) if a > 0 else np.ones_like(t)
     yw = np.abs(y) * w[:, None]
     peaks = yw.max(axis=0)
-    sig = _significant_channels(peaks, dof)
+    sig = significant_channels(peaks, dof)
     n = t.size
     nt = max(_MIN_TAIL_SAMPLES, int(_TAIL_FRACTION * n))
     if not sig.any() or 2 * nt > n:
@@ -570,7 +552,8 @@ class PulseRecord:
 
 
 def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
-                 duration: float | None = None, decay_rate: float | None = None) -> PulseRecord:
+                 duration: float | None = None, decay_rate: float | None = None,
+                 duration_guess: float | None = None) -> PulseRecord:
     """Simulate the pulse response of one hub DOF about the trim.
 
     Parameters
@@ -587,7 +570,10 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
         same grid, e.g. for the linearity check).
     decay_rate : float, optional
         Slowest decay rate of the windowed response, 1/s (first guess of the automatic
-        record length only; the simulated tail decides).
+        record length when no ``duration_guess`` is given; the simulated tail decides).
+    duration_guess : float, optional
+        First guess of the automatic record length, s (e.g. :func:`linear_record_length`);
+        the simulated tail decides.
 
     Returns
     -------
@@ -601,6 +587,8 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
     t_min = pulse.pulse_end / (1.0 - 2.0 * _TAIL_FRACTION)
     if fixed is not None:
         T = fixed
+    elif duration_guess is not None:
+        T = duration_guess
     elif decay_rate is not None and math.isinf(decay_rate):
         T = t_min  # no states (quasi-steady rigid blades): the loads follow the motion instantly
     elif decay_rate is not None and decay_rate > 0:
@@ -614,9 +602,9 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
     label = f"pulse on {dof} (amplitude {amplitude:.3g})"
 
     def run(sign, t, x0=None):
-        g = pulse.shape_function
-        motion = _single_dof_motion(j, lambda ts: sign * amplitude * g(ts))
-        return _simulate(model, op, motion, t, rtol=pulse.rtol, atol=atol, x0=x0, label=label)
+        motion = ShapedMotion(pulse.shape, pulse.shape_parameters, sign * amplitude, dof=dof)
+        return _simulate(model, op, motion, t, rtol=pulse.rtol, atol=atol, x0=x0, label=label,
+                         method=pulse.integrator)
 
     t = np.arange(n) * dt
     res = run(1.0, t)
@@ -754,7 +742,8 @@ def check_band(pulse: Pulse, omega: np.ndarray) -> float:
 
 
 def pulse_columns(model, op, pulse: Pulse, dofs, omega, *, decay_rate: float | None = None,
-                  amplitude_scale: float = 1.0, durations: Mapping[str, float] | None = None) -> PulseColumns:
+                  amplitude_scale: float = 1.0, durations: Mapping[str, float] | None = None,
+                  linear_model=None) -> PulseColumns:
     """Pulse-identify the transfer columns of ``dofs`` on the grid ``omega``.
 
     Parameters
@@ -772,6 +761,10 @@ def pulse_columns(model, op, pulse: Pulse, dofs, omega, *, decay_rate: float | N
         Multiplies every amplitude (0.5 for the linearity check).
     durations : mapping, optional
         Fixed record length per DOF, s (repeat runs on the same grid).
+    linear_model : HubStateSpace, optional
+        Linearisation of the propeller at ``op``: the first guess of each automatic record
+        length is its predicted response's decay (:func:`linear_record_length`); never used
+        for the spectra.
 
     Returns
     -------
@@ -790,7 +783,11 @@ def pulse_columns(model, op, pulse: Pulse, dofs, omega, *, decay_rate: float | N
     for dof in dofs:
         amp = amplitude_scale * pulse.amplitude_for(dof, R)
         T = None if durations is None else durations[dof]
-        rec = pulse_record(model, op, pulse, dof, amp, duration=T, decay_rate=decay_rate)
+        guess = None
+        if T is None and pulse.duration is None and linear_model is not None:
+            guess = linear_record_length(linear_model, pulse, dof, omega)
+        rec = pulse_record(model, op, pulse, dof, amp, duration=T, decay_rate=decay_rate,
+                           duration_guess=guess)
         if rec.tail > pulse.decay_tol:
             _warn_leakage(pulse, rec, decay_rate)
         recs[dof] = rec

@@ -19,6 +19,8 @@ from ..labels import HUB_DOFS, HUB_LOADS
 from ..propeller import OperatingPoint, Propeller
 from ..warnings import StabilityWarning
 from . import mbc
+from .compiled import CompiledFunctions, compiled_functions
+from .hub_motion import ShapedMotion
 from .symbolic import N_PARAMS, PropellerEquations, build_equations
 
 __all__ = ["PropellerModel", "TrimResult", "LinearPropeller", "SimulationResult", "AERO_MODELS"]
@@ -27,6 +29,10 @@ log = logging.getLogger(__name__)
 
 AERO_MODELS = AERO_SHORTHANDS  # the shorthand strings; any whirlrom.aero.AeroModel is accepted
 INPUT_NAMES = HUB_DOFS + tuple(f"{d}_dot" for d in HUB_DOFS) + tuple(f"{d}_ddot" for d in HUB_DOFS)
+INTEGRATION_METHODS = ("bdf", "adams")
+"""CVODES linear multistep methods of :meth:`PropellerModel.simulate_shaped`."""
+_TRIM_CACHE_SIZE = 64  # operating points whose trim a model keeps
+_INTEGRATOR_CACHE_SIZE = 16  # integrators (time grids) a model keeps per shape
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,7 +170,8 @@ class SimulationResult(v.FrozenPickle):
     steady_loads : ndarray, shape (6,)
         Trim loads (subtract them for the perturbation loads).
     states : ndarray, shape (n_t, n_states)
-        Blade states (type-major order).
+        Blade states (type-major order); only the final state, shape (1, n_states), from
+        ``simulate_shaped(..., states='last')``.
     hub_motion : ndarray, shape (n_t, 6)
         Prescribed hub motion ``X(t)`` (m, rad).
     op : OperatingPoint
@@ -234,6 +241,12 @@ class PropellerModel:
         self.aero: AeroModel = aero_model(aero)
         self.equations: PropellerEquations = build_equations(propeller, self.aero)
         self._build_numeric()
+        # per-model caches (values are immutable, so sharing them is safe): trims by
+        # operating point, the compiled simulation functions by motion shape, integrators by
+        # time grid and settings
+        self._trims: dict = {}
+        self._shaped: dict[str, tuple] = {}
+        self._integrators: dict = {}
 
     def __repr__(self) -> str:
         p = self.propeller
@@ -327,6 +340,10 @@ class PropellerModel:
             Steady blade states (coning, Wagner lag states) and steady hub loads.
         """
         p = self._params(op)
+        key = (op.airspeed, op.rotor_speed, op.density)
+        cached = self._trims.get(key)
+        if cached is not None:
+            return cached
         n = self.n_states
         if n:
             prop = self.propeller
@@ -343,9 +360,13 @@ class PropellerModel:
             x0, resid = np.zeros(0), 0.0
         F = self.equations.loads(x0, np.zeros(18), 0.0, p).full().ravel()
         coning = self.propeller.blade.coning(self.equations.blade_states(x0, 0)) if n else 0.0
-        return TrimResult(
+        result = TrimResult(
             op=op, states=x0, hub_loads=F, residual=resid, state_names=self.state_names, coning=float(coning)
         )
+        if len(self._trims) >= _TRIM_CACHE_SIZE:
+            self._trims.pop(next(iter(self._trims)))
+        self._trims[key] = result
+        return result
 
     def _periodic_jacobians(self, trim: TrimResult, azimuth: float):
         p = self._params(trim.op, azimuth)
@@ -452,11 +473,14 @@ class PropellerModel:
         Parameters
         ----------
         op : OperatingPoint
-        hub_motion : callable or None
+        hub_motion : callable, ShapedMotion or None
             ``X(t)``: a function of the time symbol returning the 6 hub DOFs
             ``(x, y, z, phi, theta, psi)`` (m, rad), written with CasADi (or numpy ufunc)
             operations so that it can be differentiated twice symbolically, e.g.
-            ``lambda t: [0, 0, 0, 0, 1e-4 * casadi.sin(20 * t), 0]``. ``None``: hub at rest.
+            ``lambda t: [0, 0, 0, 0, 1e-4 * casadi.sin(20 * t), 0]``; or a
+            :class:`~whirlrom.model.hub_motion.ShapedMotion` (pulses, sines, ramps), which runs
+            on code compiled once per model and shape (:meth:`simulate_shaped`, BDF method).
+            ``None``: hub at rest.
         t : array_like, shape (n_t,)
             Increasing output times, s; integration starts at ``t[0]``.
         x0 : array_like, optional
@@ -474,20 +498,18 @@ class PropellerModel:
         -------
         SimulationResult
         """
+        if isinstance(hub_motion, ShapedMotion):
+            return self.simulate_shaped(op, hub_motion, t, x0=x0, azimuth=azimuth, rtol=rtol, atol=atol,
+                                        max_num_steps=max_num_steps)
         pnum = self._params(op, v.real_scalar("azimuth", azimuth))
-        t = v.real_array("t", t, ndim=1)
-        if t.size < 2 or np.any(np.diff(t) <= 0):
-            raise ValueError(f"t must be strictly increasing with at least 2 samples, got {t.size} samples")
+        t = _time_grid(t)
         rtol = v.real_scalar("rtol", rtol, low=0.0, low_open=True)
         atol = v.real_scalar("atol", atol, low=0.0, low_open=True)
         ts = ca.SX.sym("t")
         U = hub_motion_inputs(hub_motion, ts)
         trim = self.trim(op)
         n = self.n_states
-        if x0 is None:
-            x0 = trim.states
-        else:
-            x0 = v.real_array("x0", x0, shape=(n,))
+        x0 = trim.states if x0 is None else v.real_array("x0", x0, shape=(n,))
         eq = self.equations
         u_fun = ca.Function("u_of_t", [ts], [U])
         U_grid = np.asarray(u_fun.map(t.size)(t[None, :]).full()).T  # (n_t, 18)
@@ -509,7 +531,169 @@ class PropellerModel:
         else:
             X_grid = np.zeros((0, t.size))
         loads = eq.loads.map(t.size)(X_grid, U_grid.T, t[None, :], np.tile(pnum[:, None], (1, t.size)))
-        loads = np.asarray(loads.full()).T
+        return self._result(op, t, trim, X_grid, U_grid, np.asarray(loads.full()).T)
+
+    def simulate_shaped(
+        self,
+        op: OperatingPoint,
+        motion: ShapedMotion,
+        t,
+        *,
+        x0=None,
+        azimuth: float = 0.0,
+        rtol: float = 1e-10,
+        atol: float = 1e-12,
+        max_num_steps: int = 100000,
+        method: str = "bdf",
+        states: str = "all",
+    ) -> SimulationResult:
+        """Nonlinear response to a :class:`~whirlrom.model.hub_motion.ShapedMotion`, on
+        compiled code.
+
+        The propeller ODE and hub loads with the trim, the operating point and the motion's
+        amplitude, direction and shape parameters as inputs are compiled once per model and
+        shape (in the background, :mod:`whirlrom.model.compiled`; CasADi's virtual machine
+        runs until the compiled code is ready, with identical results). Integrators are kept
+        per time grid and settings, trims per operating point.
+
+        Parameters
+        ----------
+        op : OperatingPoint
+            Flight condition (the integration starts from its trim unless ``x0`` is given).
+        motion : ShapedMotion
+            The hub motion.
+        t : array_like, shape (n_t,)
+            Increasing output times, s; integration starts at ``t[0]``.
+        x0 : array_like, optional
+            Initial states (blade coordinates); the trim by default.
+        azimuth : float
+            Azimuth origin, rad.
+        rtol : float
+            CVODES relative tolerance (on the deviation from the trim).
+        atol : float
+            CVODES absolute tolerance of the deviation (scale it with the amplitude).
+        max_num_steps : int
+            CVODES step limit.
+        method : {'bdf', 'adams'}
+            CVODES linear multistep method: backward differentiation (stiff problems) or
+            Adams-Moulton (non-stiff: the propeller at output steps of a pulse record; higher
+            order, fewer steps for the same tolerance), both with Newton iterations.
+        states : {'all', 'last'}
+            Keep the state history (``states`` of shape (n_t, n_states)) or only the final
+            state (shape (1, n_states): enough to continue the integration; the history is
+            the largest array of a run and costs time to transfer).
+
+        Returns
+        -------
+        SimulationResult
+        """
+        if not isinstance(motion, ShapedMotion):
+            raise TypeError(f"motion must be a whirlrom.model.hub_motion.ShapedMotion, got "
+                            f"{type(motion).__name__}")
+        pnum = self._params(op, v.real_scalar("azimuth", azimuth))
+        t = _time_grid(t)
+        rtol = v.real_scalar("rtol", rtol, low=0.0, low_open=True)
+        atol = v.real_scalar("atol", atol, low=0.0, low_open=True)
+        method = v.choice("method", method, INTEGRATION_METHODS)
+        states = v.choice("states", states, ("all", "last"))
+        max_num_steps = v.integer("max_num_steps", max_num_steps, low=1)
+        trim = self.trim(op)
+        n = self.n_states
+        x0 = trim.states if x0 is None else v.real_array("x0", x0, shape=(n,))
+        funs, _ = self._shaped_functions(motion.shape)
+        q = motion.values()
+        run = self._grid_function(funs, motion.shape, t, rtol, atol, max_num_steps, method, states)
+        P = np.concatenate([trim.states, pnum, q])
+        out = run(x0 - trim.states, P)
+        loads = np.asarray(out[0]).T
+        U_grid = np.asarray(out[1]).T
+        if not np.all(np.isfinite(U_grid)):
+            raise ValueError("the hub motion is not finite at some of the requested times t")
+        X = np.asarray(out[2]) if n else np.zeros((0, t.size if states == "all" else 1))
+        return self._result(op, t, trim, X, U_grid, loads)
+
+    def compiled_code(self, shape: str) -> CompiledFunctions:
+        """The compiled simulation functions of a motion shape (built on first use).
+
+        Parameters
+        ----------
+        shape : str
+            One of :data:`whirlrom.model.hub_motion.MOTION_SHAPES`.
+
+        Returns
+        -------
+        CompiledFunctions
+            ``.wait()`` blocks until the background build is done, ``.compiled`` tells
+            whether compiled code is in use, ``.status`` describes it.
+        """
+        return self._shaped_functions(shape)[0]
+
+    def _shaped_functions(self, shape: str):
+        entry = self._shaped.get(shape)
+        if entry is not None:
+            return entry
+        eq = self.equations
+        n = eq.n_states
+        nq = ShapedMotion.n_values(shape)
+        tag = _tag(shape)
+        t = ca.SX.sym("t")
+        dx = ca.SX.sym("x", n)
+        xt = ca.SX.sym("x_trim", n)
+        p = ca.SX.sym("p", N_PARAMS)
+        q = ca.SX.sym("q", nq)
+        U = ShapedMotion.symbolic_inputs(shape, t, q)
+        P = ca.vertcat(xt, p, q)
+        z, u = ca.SX.sym("z", 0), ca.SX.sym("u", 0)
+        empty = ca.SX(0, 1)
+        # t and the parameters are inputs without derivatives: CVODES needs d ode / d x only
+        dae = ca.Function(
+            f"dae_{tag}", [t, dx, z, P, u], [eq.ode(xt + dx, U, t, p), empty, empty, empty],
+            ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"],
+            {"cse": True, "is_diff_in": [False, True, True, False, True]},
+        )
+        x = ca.SX.sym("x", n)
+        loads = ca.Function(f"loads_{tag}", [x, t, p, q], [eq.loads(x, U, t, p)], {"cse": True})
+        motion = ca.Function(f"motion_{tag}", [t, q], [U])
+        funs = compiled_functions({dae.name(): dae, loads.name(): loads}, jacobians=(dae.name(),),
+                                  label=f"{self!r} ({shape} motion)")
+        entry = (funs, motion)
+        self._shaped[shape] = entry
+        return entry
+
+    def _grid_function(self, funs: CompiledFunctions, shape, t, rtol, atol, max_num_steps, method, states):
+        """One CasADi function per time grid and settings: integration from the deviation
+        ``dx0`` with the parameters ``P = (trim, p, q)``, then hub loads and motion on the grid
+        (one call, and only the arrays needed cross into numpy)."""
+        compiled = funs.compiled
+        key = (shape, compiled, float(t[0]), t.size, hash(t.tobytes()), rtol, atol, max_num_steps, method,
+               states)
+        G = self._integrators.get(key)
+        if G is not None:
+            return G
+        tag = _tag(shape)
+        n, nt = self.n_states, t.size
+        nq = ShapedMotion.n_values(shape)
+        dx0 = ca.MX.sym("dx0", n)
+        P = ca.MX.sym("P", n + N_PARAMS + nq)
+        xt, p, q = P[:n], P[n:n + N_PARAMS], P[n + N_PARAMS:]
+        tg = ca.DM(t).T
+        if n:
+            opts = {"reltol": rtol, "abstol": atol, "max_num_steps": int(max_num_steps),
+                    "linear_multistep_method": method}
+            F = ca.integrator("sim", "cvodes", funs.get(f"dae_{tag}"), float(t[0]), t, opts)
+            X = ca.repmat(xt, 1, nt) + F(x0=dx0, p=P)["xf"]
+        else:
+            X = ca.MX(0, nt)
+        loads = funs.get(f"loads_{tag}").map(nt)(X, tg, ca.repmat(p, 1, nt), ca.repmat(q, 1, nt))
+        motion = self._shaped[shape][1].map(nt)(tg, ca.repmat(q, 1, nt))[:6, :]
+        kept = X if states == "all" else X[:, nt - 1]
+        G = ca.Function("simulate_grid", [dx0, P], [loads, motion, kept])
+        if len(self._integrators) >= _INTEGRATOR_CACHE_SIZE:
+            self._integrators.pop(next(iter(self._integrators)))
+        self._integrators[key] = G
+        return G
+
+    def _result(self, op, t, trim, X_grid, U_grid, loads) -> SimulationResult:
         if not np.all(np.isfinite(loads)):
             raise FloatingPointError(
                 f"simulation produced non-finite hub loads at {op}; reduce the excitation amplitude "
@@ -519,11 +703,22 @@ class PropellerModel:
             t=t,
             hub_loads=loads,
             steady_loads=trim.hub_loads,
-            states=X_grid.T,
+            states=X_grid.T,  # (n_t, n) or, for states='last', (1, n)
             hub_motion=U_grid[:, :6],
             op=op,
             state_names=self.state_names,
         )
+
+
+def _tag(shape: str) -> str:
+    return shape.replace("-", "_")
+
+
+def _time_grid(t) -> np.ndarray:
+    t = v.real_array("t", t, ndim=1)
+    if t.size < 2 or np.any(np.diff(t) <= 0):
+        raise ValueError(f"t must be strictly increasing with at least 2 samples, got {t.size} samples")
+    return t
 
 
 def hub_motion_inputs(hub_motion, ts: ca.SX) -> ca.SX:

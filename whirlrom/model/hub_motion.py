@@ -1,0 +1,156 @@
+"""Parametric hub motions: ``X(t) = amplitude * direction * g(t; parameters)`` for shapes ``g``
+from a small family, so that one compiled propeller simulation serves every pulse, sine or
+ramp of that shape (the amplitude, direction and shape parameters are inputs of the compiled
+code, not constants in it).
+
+Shapes (``parameters`` in this order):
+
+``gaussian`` ``(centre, width)``
+    ``exp(-(t - centre)^2 / (2 width^2))``.
+``one-minus-cosine`` ``(start, width)``
+    ``(1 - cos(2 pi (t - start) / width)) / 2`` between ``start`` and ``start + width``, its
+    ends smoothed by error functions of standard deviation ``width / 20`` (the motion must be
+    analytic: the model differentiates it twice).
+``sine`` ``(omega,)``
+    ``sin(omega t)``, rad/s.
+``ramp`` ``(tau,)``
+    ``1 - exp(-(t / tau)^2)``: a smooth step to 1 over about ``tau``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .. import _validation as v
+from ..labels import HUB_DOFS
+
+__all__ = ["ShapedMotion", "MOTION_SHAPES", "shape_expression", "COS_EDGE_FRACTION"]
+
+COS_EDGE_FRACTION = 1.0 / 20.0
+"""Standard deviation of the error-function edges of the 1-cos pulse, in units of its width."""
+
+MOTION_SHAPES = {"gaussian": 2, "one-minus-cosine": 2, "sine": 1, "ramp": 1}
+"""Shape names and their number of parameters."""
+
+
+def shape_expression(shape: str, t, params):
+    """The unit shape ``g(t; params)`` as a CasADi expression (or float).
+
+    Parameters
+    ----------
+    shape : str
+        One of :data:`MOTION_SHAPES`.
+    t : casadi.SX, casadi.MX or float
+        Time, s.
+    params : sequence
+        The shape's parameters (numbers or symbols), see the module notes.
+    """
+    if shape == "gaussian":
+        centre, width = params[0], params[1]
+        return ca.exp(-((t - centre) ** 2) / (2.0 * width**2))
+    if shape == "one-minus-cosine":
+        start, width = params[0], params[1]
+        sig = COS_EDGE_FRACTION * width
+        gate = 0.25 * (1.0 + ca.erf((t - start) / (math.sqrt(2.0) * sig))) * (
+            1.0 + ca.erf((start + width - t) / (math.sqrt(2.0) * sig)))
+        return 0.5 * (1.0 - ca.cos(2.0 * math.pi * (t - start) / width)) * gate
+    if shape == "sine":
+        return ca.sin(params[0] * t)
+    if shape == "ramp":
+        return 1.0 - ca.exp(-((t / params[0]) ** 2))
+    raise ValueError(f"shape must be one of {tuple(MOTION_SHAPES)}, got {shape!r}")
+
+
+@dataclass(frozen=True)
+class ShapedMotion:
+    """Hub motion ``X(t) = amplitude * direction * g(t; parameters)`` (module notes).
+
+    Accepted by :meth:`whirlrom.model.PropellerModel.simulate` as ``hub_motion``; it is also a
+    plain callable ``X(t)``.
+
+    Parameters
+    ----------
+    shape : str
+        One of :data:`MOTION_SHAPES`.
+    parameters : tuple of float
+        Shape parameters (s, or rad/s for the sine).
+    amplitude : float
+        Peak, m for translations and rad for rotations (the sign is the direction's).
+    dof : str, optional
+        Hub DOF moved (``direction`` is then its unit vector).
+    direction : tuple of 6 float, optional
+        Weights of ``x .. psi`` (instead of ``dof``).
+    """
+
+    shape: str
+    parameters: tuple[float, ...]
+    amplitude: float
+    dof: str | None = None
+    direction: tuple[float, ...] | None = None
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        v.choice("shape", self.shape, tuple(MOTION_SHAPES))
+        params = tuple(float(v.real_scalar(f"parameters[{k}]", p)) for k, p in enumerate(self.parameters))
+        if len(params) != MOTION_SHAPES[self.shape]:
+            raise ValueError(f"parameters: shape {self.shape!r} takes {MOTION_SHAPES[self.shape]} "
+                             f"parameters, got {len(params)}")
+        set_(self, "parameters", params)
+        set_(self, "amplitude", v.real_scalar("amplitude", self.amplitude))
+        if (self.dof is None) == (self.direction is None):
+            raise ValueError("give exactly one of dof= (a hub DOF label) and direction= (6 weights)")
+        if self.dof is not None:
+            d = np.zeros(6)
+            d[HUB_DOFS.index(v.choice("dof", self.dof, HUB_DOFS))] = 1.0
+        else:
+            d = v.real_array("direction", self.direction, shape=(6,))
+        set_(self, "direction", tuple(float(x) for x in d))
+
+    @property
+    def family(self) -> str:
+        """The shape name (one compiled simulation per family)."""
+        return self.shape
+
+    def values(self) -> np.ndarray:
+        """Numeric inputs of the compiled simulation: direction (6), amplitude, parameters."""
+        return np.array([*self.direction, self.amplitude, *self.parameters])
+
+    @staticmethod
+    def n_values(shape: str) -> int:
+        """Length of :meth:`values` for ``shape``.
+
+        Parameters
+        ----------
+        shape : str
+            One of :data:`MOTION_SHAPES`.
+        """
+        return 7 + MOTION_SHAPES[shape]
+
+    @staticmethod
+    def symbolic_inputs(shape: str, t, q):
+        """``(X, X', X'')`` (18 expressions) of the family for the symbol vector ``q``
+        (:meth:`values` layout).
+
+        Parameters
+        ----------
+        shape : str
+            One of :data:`MOTION_SHAPES`.
+        t : casadi.SX
+            Time symbol.
+        q : casadi.SX
+            Symbols of :meth:`values`, length :meth:`n_values`.
+        """
+        g = shape_expression(shape, t, [q[7 + k] for k in range(MOTION_SHAPES[shape])])
+        gd = ca.jacobian(g, t)
+        gdd = ca.jacobian(gd, t)
+        d, a = q[:6], q[6]
+        return ca.vertcat(a * g * d, a * gd * d, a * gdd * d)
+
+    def __call__(self, t):
+        """``X(t)``: the 6 hub DOFs (m, rad) for a time symbol or number ``t``."""
+        g = shape_expression(self.shape, t, self.parameters)
+        return [self.amplitude * di * g for di in self.direction]
