@@ -4,6 +4,7 @@
 ``whirlrom identify``      pulse- or harmonic-identified hub spectra -> .h5
 ``whirlrom plot-spectra``  amplitude/phase figure of one or more spectrum files
 ``whirlrom fit``           ROM of a spectrum file -> .h5, with a fit report
+``whirlrom map``           stability map of a TOML definition ([map] table) -> .h5 [and figure]
 """
 
 from __future__ import annotations
@@ -104,7 +105,24 @@ def _fit(args) -> int:
     return 0
 
 
+def _map(args) -> int:
+    from .studies.maps.cli import run_map
+
+    return run_map(args.config, args.output, plot=args.plot, progress=not args.no_progress)
+
+
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``whirlrom`` command, one sub-command per task.
+
+    Sub-commands ``demo``, ``identify``, ``plot-spectra`` and ``fit`` (module notes); each
+    stores its handler as ``args.func``, called by :func:`main` with the parsed arguments.
+    Exposed so that the options can be inspected or documented (``build_parser().format_help()``).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        A fresh parser (nothing is parsed yet).
+    """
     from . import reference as ref
     from .aero.strip import AERO_SHORTHANDS
 
@@ -163,11 +181,37 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument("--tol", type=float, default=1e-4, help="target per-entry relative error")
     fit.add_argument("--polynomial-order", type=int, default=2, choices=(0, 1, 2))
     fit.set_defaults(func=_fit)
+
+    smap = sub.add_parser("map", help="stability map of a TOML definition with a [map] table")
+    smap.add_argument("config", help="TOML file: reference case, [model], [operating_point], [map]")
+    smap.add_argument("-o", "--output", default="map.h5", help="map file (default: map.h5)")
+    smap.add_argument("--plot", default=None, help="also draw the map into this figure file")
+    smap.add_argument("--no-progress", action="store_true", help="no progress bars")
+    smap.set_defaults(func=_map)
     return parser
 
 
-def main(argv=None) -> int:
-    """Entry point of the ``whirlrom`` command."""
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``whirlrom`` command.
+
+    The command runs with whirlrom's BLAS thread limit (:data:`whirlrom._threads.blas_confined`),
+    restored when it returns. Invalid input (``ValueError``, ``TypeError``) and file errors
+    (``OSError``) are reported on stderr as ``whirlrom <command>: error: ...`` instead of a
+    traceback.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments without the program name, e.g.
+        ``["demo", "--out", "results", "--quick"]``; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 1 when ``demo`` finished with failed steps (listed in its
+        summary), 2 on invalid input or a file error. ``argparse`` exits by itself (status 2)
+        on unknown options.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(

@@ -101,6 +101,7 @@ import casadi as ca
 import numpy as np
 
 from .. import _validation as v
+from ..io import FrozenDict
 from ..labels import HUB_DOFS, entry_scales, vanishes_by_symmetry  # the last two: re-exported
 from ..model.hub_motion import COS_EDGE_FRACTION, ShapedMotion, shape_expression
 from ..model.propeller_model import INTEGRATION_METHODS
@@ -518,12 +519,13 @@ def _tail_levels(t, y, a, dof):
 # one pulse record
 # ----------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
-class PulseRecord:
+class PulseRecord(v.FrozenPickle):
     """Time histories of one perturbed DOF (after the +A/-A combination if symmetric).
 
     Attributes
     ----------
     dof : str
+        The perturbed hub DOF.
     amplitude : float
         Pulse peak, m or rad.
     t : ndarray, shape (n_t,)
@@ -545,6 +547,10 @@ class PulseRecord:
     y: np.ndarray
     tail: float
     n_simulations: int
+
+    def __post_init__(self):
+        for name in ("t", "u", "y"):
+            object.__setattr__(self, name, v.frozen_array(getattr(self, name)))
 
     @property
     def duration(self) -> float:
@@ -655,7 +661,7 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
 # columns of H
 # ----------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
-class PulseColumns:
+class PulseColumns(v.FrozenPickle):
     """Identified transfer columns of the perturbed DOFs.
 
     Attributes
@@ -664,18 +670,27 @@ class PulseColumns:
         rad/s.
     s : ndarray, complex, shape (n_freq,)
         Laplace samples ``a + i omega``, 1/s.
-    columns : dict of str -> ndarray, complex, shape (n_freq, 6)
+    columns : mapping of str -> ndarray, complex, shape (n_freq, 6)
         ``H[:, :, dof]`` per perturbed DOF (rows ``Fx..Mz``).
-    records : dict of str -> PulseRecord
-    input_ratio : dict of str -> float
+    records : mapping of str -> PulseRecord
+        The time histories behind each column.
+    input_ratio : mapping of str -> float
         Smallest ``|U(s)| / max |U|`` over the grid per DOF.
     """
 
     omega: np.ndarray
     s: np.ndarray
-    columns: dict
-    records: dict
-    input_ratio: dict
+    columns: Mapping
+    records: Mapping
+    input_ratio: Mapping
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "omega", v.frozen_array(self.omega))
+        set_(self, "s", v.frozen_array(self.s, complex))
+        set_(self, "columns", FrozenDict({d: v.frozen_array(c, complex) for d, c in self.columns.items()}))
+        set_(self, "records", FrozenDict(self.records))
+        set_(self, "input_ratio", FrozenDict({d: float(r) for d, r in self.input_ratio.items()}))
 
 
 def check_band(pulse: Pulse, omega: np.ndarray) -> float:
