@@ -35,12 +35,26 @@ import numpy as np
 
 from ._version import __version__
 
-__all__ = ["ENV_VAR", "cache_directory", "cache_key", "ResultCache", "result_cache"]
+__all__ = [
+    "ENV_VAR",
+    "ENV_COMPILED_DIRS",
+    "cache_directory",
+    "cache_key",
+    "compiled_code_directory",
+    "ResultCache",
+    "result_cache",
+]
 
 log = logging.getLogger(__name__)
 
 ENV_VAR = "WHIRLROM_CACHE"
 """Environment variable naming the default cache directory (unset or empty: no disk cache)."""
+
+ENV_COMPILED_DIRS = "WHIRLROM_COMPILED_DIRS"
+"""Extra directories (``os.pathsep``-separated) searched for compiled model code built by
+another process (set for the workers of :mod:`whirlrom.parallel`'s local pools)."""
+
+_process_dir: dict = {"pid": None, "path": None}
 
 
 def cache_directory(cache_dir=None) -> Path | None:
@@ -64,8 +78,9 @@ def cache_directory(cache_dir=None) -> Path | None:
     if cache_dir is False:
         return None
     if cache_dir is True or (cache_dir is not None and not isinstance(cache_dir, str | os.PathLike)):
-        raise TypeError(f"cache_dir must be a directory path, None (WHIRLROM_CACHE) or False (off), "
-                        f"got {cache_dir!r}")
+        raise TypeError(
+            f"cache_dir must be a directory path, None (WHIRLROM_CACHE) or False (off), got {cache_dir!r}"
+        )
     if cache_dir is None:
         env = os.environ.get(ENV_VAR, "").strip()
         if not env:
@@ -74,6 +89,30 @@ def cache_directory(cache_dir=None) -> Path | None:
     path = Path(cache_dir).expanduser()
     path.mkdir(parents=True, exist_ok=True)
     return path
+
+
+def compiled_code_directory() -> Path:
+    """Where this process keeps compiled model code: ``<cache>/compiled`` with a disk cache,
+    else a temporary directory of the process (removed at exit).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    disk = cache_directory()
+    if disk is not None:
+        path = disk / "compiled"
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+    if _process_dir["pid"] != os.getpid() or _process_dir["path"] is None:
+        import atexit
+        import shutil
+        import tempfile
+
+        tmp = tempfile.mkdtemp(prefix="whirlrom-compiled-")
+        _process_dir.update(pid=os.getpid(), path=tmp)
+        atexit.register(shutil.rmtree, tmp, True)
+    return Path(_process_dir["path"])
 
 
 def _canonical(value):
@@ -166,8 +205,12 @@ class ResultCache:
         try:
             obj = cls.load(path)
         except Exception as exc:  # noqa: BLE001 - a damaged entry is recomputed, never fatal
-            log.warning("cache entry %s is unreadable (%s: %s); it is removed and recomputed",
-                        path, type(exc).__name__, exc)
+            log.warning(
+                "cache entry %s is unreadable (%s: %s); it is removed and recomputed",
+                path,
+                type(exc).__name__,
+                exc,
+            )
             try:
                 path.unlink()
             except OSError:

@@ -160,6 +160,7 @@ def identify(
     *,
     check_linearity: bool = False,
     linearity_tol: float = 1e-3,
+    cache_dir=None,
 ) -> TransferMatrix:
     """Identify the hub transfer matrix of the isolated propeller from nonlinear simulations.
 
@@ -194,6 +195,12 @@ def identify(
         :func:`~whirlrom.labels.entry_scales`: entries judged against their own
         largest magnitude, or against their column's largest entry of the same kind when they
         vanish by symmetry).
+    cache_dir : str, os.PathLike or False, optional
+        On-disk cache of identified spectra (:mod:`whirlrom.cache`): a directory, None (the
+        default: ``WHIRLROM_CACHE`` if set, else no cache) or False (off). The key is a hash
+        of the propeller and aerodynamic model, the operating point, every argument above
+        and the whirlrom and CasADi versions; a hit returns the stored spectra (bitwise the
+        computed ones; warnings of the original run are not repeated).
 
     Returns
     -------
@@ -222,6 +229,21 @@ def identify(
         Weak pulse spectrum on the grid, response not decayed at the end of the record
         (leakage), nonlinear amplitude (``check_linearity``), harmonic response not settled.
     """
+    from ..cache import cache_key, result_cache
+
+    store = result_cache(cache_dir)
+    if store is not None:
+        for attr in ("simulate", "linearize", "propeller", "aero"):
+            if not hasattr(model, attr):
+                raise TypeError(f"model must be a whirlrom PropellerModel, got {type(model).__name__}")
+        key = cache_key("spectra", model.propeller, model.aero, op, excitation,
+                        dofs if isinstance(dofs, str) else tuple(dofs),
+                        None if omega is None else np.asarray(omega, float), bool(mirror),
+                        bool(check_linearity), float(linearity_tol))
+        return store.get_or_compute(
+            TransferMatrix, "spectra", key,
+            lambda: identify(model, op, excitation, dofs, omega, mirror, check_linearity=check_linearity,
+                             linearity_tol=linearity_tol, cache_dir=False))
     t_start = time.perf_counter()
     for attr in ("simulate", "linearize", "propeller"):
         if not hasattr(model, attr):

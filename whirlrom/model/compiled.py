@@ -28,7 +28,6 @@ processes started by :mod:`whirlrom.parallel` also look into their parent's dire
 
 from __future__ import annotations
 
-import atexit
 import hashlib
 import json
 import logging
@@ -52,7 +51,7 @@ log = logging.getLogger(__name__)
 ENV_COMPILE = "WHIRLROM_COMPILE"
 """``0`` (or ``off``, ``no``, ``false``): never compile, use CasADi's virtual machine."""
 
-ENV_DIRS = "WHIRLROM_COMPILED_DIRS"
+ENV_DIRS = _cache.ENV_COMPILED_DIRS
 """Extra directories (``os.pathsep``-separated) searched for libraries built elsewhere."""
 
 FLAGS = ("-O1", "-fPIC", "-ffp-contract=off", "-fno-fast-math")
@@ -67,7 +66,7 @@ function calls, and several times larger, they are not worth -O1's compile time.
 _BUILD_SCRIPT = Path(__file__).with_name("_build_c.py")
 _lock = threading.RLock()
 _registry: dict[str, CompiledFunctions] = {}
-_state: dict = {"pid": None, "tmp": None, "compiler": None, "compiler_id": None}
+_state: dict = {"pid": None, "compiler": None, "compiler_id": None}
 
 
 def _reset_after_fork() -> None:
@@ -75,7 +74,7 @@ def _reset_after_fork() -> None:
     for: start afresh (libraries the parent finished are found again on disk)."""
     if _state["pid"] != os.getpid():
         _registry.clear()
-        _state.update(pid=os.getpid(), tmp=None)
+        _state.update(pid=os.getpid())
 
 
 def compiler() -> str | None:
@@ -100,20 +99,10 @@ def compiler() -> str | None:
 
 
 def compile_directory() -> Path:
-    """Where this process builds libraries: ``<cache>/compiled`` when a disk cache is set,
-    else a temporary directory of the process (removed at exit)."""
-    disk = _cache.cache_directory()
-    if disk is not None:
-        path = disk / "compiled"
-        path.mkdir(parents=True, exist_ok=True)
-        return path
+    """Where this process builds libraries (:func:`whirlrom.cache.compiled_code_directory`)."""
     with _lock:
         _reset_after_fork()
-        if _state["tmp"] is None:
-            tmp = tempfile.mkdtemp(prefix="whirlrom-compiled-")
-            _state["tmp"] = tmp
-            atexit.register(shutil.rmtree, tmp, True)
-        return Path(_state["tmp"])
+    return _cache.compiled_code_directory()
 
 
 def _search_directories() -> list[Path]:

@@ -45,8 +45,10 @@ from .. import _eigen
 from .. import _validation as v
 from .._threads import blas_confined
 from ..modes import Modes
+from ..parallel import TaskFailure, is_serial, run_tasks
 from ..warnings import WhirlromWarning
 from .case import WhirlCase
+from .context import SweepContext
 from .methods import (
     METHODS,
     SweepMethod,
@@ -74,6 +76,10 @@ log = logging.getLogger(__name__)
 
 # |damping ratio| below this is round-off of an undamped mode, not a side of a crossing
 _ZETA_TOL = 1e-10
+# a confirming identification that moves a flutter point by more than this (relative) means
+# the parametric model was poor there: warned (the target of the rom route is 1e-3)
+_CONFIRM_WARN = 1e-3
+_PARAMETRIC_RTOL = 1e-5  # root of a parametric model before the confirming identification
 
 
 class SweepPointError(RuntimeError):
@@ -95,8 +101,16 @@ class FlutterPoint:
     mode : str
         Name of the mode (e.g. ``'backward whirl'``).
     method : str
+        The sweep method.
     onset : bool
         True when the mode becomes unstable with increasing rotor speed.
+    model_error : float
+        ``rom`` on a parametric model: its estimated worst-entry relative error of the
+        spectra at the located speed (0 for the exact similarity law); NaN otherwise.
+    confirmation_shift : float
+        ``rom`` on a parametric model: relative change of the flutter speed made by the one
+        identification at the located speed (the root of the model updated with the ROM
+        identified there, against the root before); NaN otherwise.
     """
 
     rotor_speed: float
@@ -105,6 +119,8 @@ class FlutterPoint:
     mode: str
     method: str
     onset: bool = True
+    model_error: float = math.nan
+    confirmation_shift: float = math.nan
 
     @property
     def rotor_speed_rpm(self) -> float:
@@ -194,6 +210,8 @@ class FlutterSweep(v.FrozenPickle, _eigen.EigenvalueMeasures):
                     "frequency_hz": p.frequency_hz,
                     "mode": p.mode,
                     "onset": p.onset,
+                    "model_error": p.model_error,
+                    "confirmation_shift": p.confirmation_shift,
                 }
                 for p in self.flutter_points
             ],
@@ -268,97 +286,6 @@ class FlutterSweep(v.FrozenPickle, _eigen.EigenvalueMeasures):
         if label not in self.labels:
             raise ValueError(f"no tracked mode {label!r}; modes are {self.labels}")
         return self.labels.index(label)
-
-
-class SweepContext:
-    """Models and caches shared by sweeps of one case (spectra and ROMs per rotor speed).
-
-    Identification-based methods (``rom``, ``pk``, ``g``, ``cfrf``) share the pulse-identified
-    spectra at a rotor speed; pass the same context to several :func:`flutter_sweep` calls to
-    identify each point once.
-
-    Parameters
-    ----------
-    case : WhirlCase
-    """
-
-    def __init__(self, case: WhirlCase):
-        if not isinstance(case, WhirlCase):
-            raise TypeError(f"case must be a WhirlCase, got {type(case).__name__}")
-        self.case = case
-        self._model = None
-        self._coupled = None
-        self._spectra: dict[float, object] = {}
-        self._roms: dict[float, object] = {}
-        self.timings: Counter = Counter()
-
-    @property
-    def model(self):
-        """The case's :class:`~whirlrom.model.PropellerModel` (built once)."""
-        from ..model import PropellerModel
-
-        if self._model is None:
-            self._model = PropellerModel(self.case.propeller, self.case.aero)
-        return self._model
-
-    @property
-    def coupled_model(self):
-        """The case's coupled CasADi model (structure + propeller, built once; Floquet)."""
-        from ..coupling.nonlinear import CoupledPropellerModel
-
-        if self._coupled is None:
-            self._coupled = CoupledPropellerModel(self.case.structure, self.model)
-        return self._coupled
-
-    def spectra(self, rotor_speed: float):
-        """Pulse-identified :class:`~whirlrom.TransferMatrix` at ``rotor_speed`` (cached).
-
-        Parameters
-        ----------
-        rotor_speed : float
-            Rotor speed, rad/s (the airspeed follows the case's advance ratio).
-        """
-        key = float(rotor_speed)
-        if key not in self._spectra:
-            from ..identification import Pulse, identify
-
-            t0 = time.perf_counter()
-            exc = (
-                self.case.excitation
-                if self.case.excitation is not None
-                else Pulse(f_max_hz=self.case.band_hz)
-            )
-            self._spectra[key] = identify(
-                self.model,
-                self.case.operating_point(key),
-                excitation=exc,
-                dofs=self.case.dofs_to_identify,
-                omega=self.case.omega,
-            )
-            self.timings["identification"] += time.perf_counter() - t0
-        return self._spectra[key]
-
-    def cached_speeds(self) -> list[float]:
-        """Rotor speeds (rad/s) whose identified spectra are in the cache."""
-        return list(self._spectra)
-
-    def rom(self, rotor_speed: float):
-        """ROM fitted to :meth:`spectra` at ``rotor_speed`` (cached).
-
-        Parameters
-        ----------
-        rotor_speed : float
-            Rotor speed, rad/s.
-        """
-        key = float(rotor_speed)
-        if key not in self._roms:
-            from ..rational import fit_rom
-
-            tm = self.spectra(key)
-            t0 = time.perf_counter()
-            self._roms[key] = fit_rom(tm, **dict(self.case.fit_options))
-            self.timings["fit"] += time.perf_counter() - t0
-        return self._roms[key]
 
 
 def solve_point(
@@ -467,6 +394,7 @@ def flutter_sweep(
     flutter_rtol: float | None = None,
     find_flutter: bool = True,
     reuse_identified: bool = False,
+    executor=None,
 ) -> FlutterSweep:
     """Sweep the rotor speed at constant advance ratio and locate flutter points.
 
@@ -503,11 +431,27 @@ def flutter_sweep(
         identified spectra: first narrow each bracket with the rotor speeds whose spectra the
         context has identified already (by any method), which saves identifications but can
         make the methods land on the same cached speed.
+    executor : None, str or concurrent.futures.Executor
+        Where the sweep points run (:mod:`whirlrom.parallel`): ``None`` (serial, default),
+        ``"processes"`` (a local pool) or an Executor such as
+        ``dask.distributed.Client(...).get_executor()``. The results are bitwise the same.
+        For ``rom`` on a parametric model (``SweepContext(parametric=...)``) it runs the node
+        identifications; the points themselves then cost milliseconds and run here.
 
     Returns
     -------
     FlutterSweep
         A failing point is reported in ``failures`` and the rest of the sweep is kept.
+
+    Notes
+    -----
+    ``rom`` takes its ROMs from the context's parametric model (exact similarity for rigid
+    blades, interpolation between identified node speeds otherwise; see
+    :class:`SweepContext`): the grid points and the root-finding steps identify nothing, and
+    each flutter point is then confirmed by one identification at the located speed: its ROM
+    joins the parametric model, and the root of the updated model (which passes through the
+    identified ROM there) is the flutter point (``FlutterPoint.confirmation_shift`` says how
+    far it moved).
     """
     entry = get_method(method)
     ctx = context if context is not None else SweepContext(case)
@@ -521,20 +465,16 @@ def flutter_sweep(
         flutter_rtol = entry.flutter_rtol
     flutter_rtol = v.real_scalar("flutter_rtol", flutter_rtol, low=0.0, low_open=True)
     t_start = time.perf_counter()
-    candidates: list[Modes | None] = []
-    failures: list[tuple[float, str]] = []
-    iterator = speeds
-    if progress:
-        from tqdm.auto import tqdm
-
-        iterator = tqdm(speeds, desc=f"{case.name or 'sweep'}: {method}", unit="pt", leave=False)
-    for om in iterator:
-        try:
-            candidates.append(solve_point(ctx, method, om, options))
-        except Exception as exc:  # noqa: BLE001 - a failing point must not lose the sweep
-            log.warning("%s at %.4g rad/s failed: %s", method, om, exc)
-            failures.append((float(om), f"{type(exc).__name__}: {exc}"))
-            candidates.append(None)
+    parametric = method == "rom" and ctx.parametric is not None
+    timings: dict[str, float] = {}
+    if parametric:
+        t0 = time.perf_counter()
+        ctx.prepare(speeds, executor, progress=progress)
+        timings["parametric model"] = time.perf_counter() - t0
+    if parametric or is_serial(executor):
+        candidates, failures = _solve_serial(ctx, method, speeds, options, progress, case)
+    else:
+        candidates, failures = _solve_parallel(ctx, entry, speeds, options, progress, case, executor)
     ok = [i for i, c in enumerate(candidates) if c is not None]
     if not ok:
         raise SweepPointError(f"every point of the {method} sweep failed; first error: {failures[0][1]}")
@@ -564,7 +504,7 @@ def flutter_sweep(
         prev2, prev_lam, prev_shape = prev_lam, new_lam, new_shape
         track_shapes.append(new_shape)
     labels = tuple(vt.most_common(1)[0][0] if vt else "lost" for vt in label_votes)
-    timings = {"solve": time.perf_counter() - t_start}
+    timings["solve"] = time.perf_counter() - t_start
 
     points: list[FlutterPoint] = []
     if find_flutter:
@@ -594,7 +534,8 @@ def flutter_sweep(
                             labels[j],
                             flutter_rtol,
                             onset=za > 0,
-                            narrow=entry.uses_spectra and reuse_identified,
+                            narrow=entry.uses_spectra and reuse_identified and not parametric,
+                            confirm=parametric,
                         )
                     )
                 except Exception as exc:  # noqa: BLE001 - keep the sweep, report the failure
@@ -629,17 +570,63 @@ def flutter_sweep(
     )
 
 
-def _locate_crossing(ctx, method, options, om_a, om_b, lam_a, lam_b, shape, label, rtol, onset, narrow):
+def _solve_serial(ctx, method, speeds, options, progress, case):
+    candidates: list[Modes | None] = []
+    failures: list[tuple[float, str]] = []
+    iterator = speeds
+    if progress:
+        from tqdm.auto import tqdm
+
+        iterator = tqdm(speeds, desc=f"{case.name or 'sweep'}: {method}", unit="pt", leave=False)
+    for om in iterator:
+        try:
+            candidates.append(solve_point(ctx, method, om, options))
+        except Exception as exc:  # noqa: BLE001 - a failing point must not lose the sweep
+            log.warning("%s at %.4g rad/s failed: %s", method, om, exc)
+            failures.append((float(om), f"{type(exc).__name__}: {exc}"))
+            candidates.append(None)
+    return candidates, failures
+
+
+def _solve_parallel(ctx, entry, speeds, options, progress, case, executor):
+    """The grid points as tasks; the spectra and ROMs they identified warm ``ctx``."""
+    from .sweep_tasks import SweepPointTask, run_sweep_point
+
+    opts = tuple(sorted(dict(options or {}).items()))
+    tasks = [SweepPointTask(case, entry, float(om), opts) for om in speeds]
+    results = run_tasks(run_sweep_point, tasks, executor, progress=progress,
+                        desc=f"{case.name or 'sweep'}: {entry.name}")
+    candidates: list[Modes | None] = []
+    failures: list[tuple[float, str]] = []
+    for om, res in zip(speeds, results, strict=True):
+        if isinstance(res, TaskFailure):
+            log.warning("%s at %.4g rad/s failed: %s", entry.name, om, res.error)
+            failures.append((float(om), res.error))
+            candidates.append(None)
+            continue
+        key = float(om)
+        if res.spectra is not None:
+            ctx._spectra.setdefault(key, res.spectra)
+        if res.rom is not None:
+            ctx._roms.setdefault(key, res.rom)
+        candidates.append(res.modes)
+    return candidates, failures
+
+
+def _locate_crossing(ctx, method, options, om_a, om_b, lam_a, lam_b, shape, label, rtol, onset, narrow,
+                     confirm=False):
     """Root of the damping ratio of the mode continuing (lam_a -> lam_b) between om_a and om_b;
-    ``narrow``: first bracket with the speeds whose spectra ``ctx`` has identified."""
+    ``narrow``: first bracket with the speeds whose spectra ``ctx`` has identified;
+    ``confirm``: the root of a parametric model, confirmed by one identification there."""
     cache: dict[float, complex] = {float(om_a): complex(lam_a), float(om_b): complex(lam_b)}
+    om_a0, om_b0, lam_a0, lam_b0 = om_a, om_b, lam_a, lam_b
 
     def mode_at(om):
         if om in cache:
             return cache[om]
         c = solve_point(ctx, method, om, options)
-        frac = (om - om_a) / (om_b - om_a)
-        pred = lam_a + frac * (lam_b - lam_a)
+        frac = (om - om_a0) / (om_b0 - om_a0)
+        pred = lam_a0 + frac * (lam_b0 - lam_a0)
         j = int(np.argmin(_match_cost([pred], shape[:, None], [label], c)[0]))
         if j >= c.eigenvalues.size:
             raise SweepPointError(f"mode lost at {om:.6g} rad/s")
@@ -663,11 +650,42 @@ def _locate_crossing(ctx, method, options, om_a, om_b, lam_a, lam_b, shape, labe
             else:
                 om_b = om
                 break
+    # on a parametric model the confirmation's second root find fixes the last digits: the
+    # first root is needed only to about the model's accuracy
+    xtol = max(rtol, _PARAMETRIC_RTOL) if confirm else rtol
     if om_a == om_b:
         root = om_a
     else:
-        root = brentq(zeta, om_a, om_b, xtol=rtol * om_b, rtol=4 * np.finfo(float).eps, maxiter=60)
+        root = brentq(zeta, om_a, om_b, xtol=xtol * om_b, rtol=4 * np.finfo(float).eps, maxiter=60)
     lam = mode_at(root)
+    model_error = shift_rel = math.nan
+    if confirm:
+        # one identification at the located speed joins the parametric model (a similarity
+        # model is re-based on it, an interpolated one gains it as a node); the root of the
+        # updated model, which passes through the identified ROM there, is the flutter point
+        model_error = float(ctx.parametric_model.error_estimate(root))
+        ctx.confirm(root)
+        cache.clear()
+        z0 = zeta(root)
+        half = max(1e-4, 4.0 * xtol) * root
+        lo_, hi_ = max(om_a0, root - half), min(om_b0, root + half)
+        for _ in range(12):
+            z_lo, z_hi = (z0 if lo_ == root else zeta(lo_)), zeta(hi_)
+            if z_lo * z_hi <= 0 or (lo_ <= om_a0 and hi_ >= om_b0):
+                break
+            half *= 4.0
+            lo_, hi_ = max(om_a0, root - half), min(om_b0, root + half)
+        new_root = root if z0 == 0.0 else brentq(zeta, lo_, hi_, xtol=rtol * hi_,
+                                                 rtol=4 * np.finfo(float).eps, maxiter=60)
+        shift_rel = (new_root - root) / root
+        root = new_root
+        lam = mode_at(root)
+        if abs(shift_rel) > _CONFIRM_WARN:
+            warnings.warn(
+                f"rom flutter point of {label}: the identification at the located speed {root:.6g} rad/s "
+                f"moves it by {shift_rel:.2e} (relative); the parametric model is off there (error estimate "
+                f"{model_error:.2e}): use a smaller SweepContext(parametric_tol=...) or parametric=False",
+                WhirlromWarning, stacklevel=3)
     return FlutterPoint(
         rotor_speed=float(root),
         airspeed=float(ctx.case.airspeed(root)),
@@ -675,4 +693,6 @@ def _locate_crossing(ctx, method, options, om_a, om_b, lam_a, lam_b, shape, labe
         mode=label,
         method=method,
         onset=bool(onset),
+        model_error=model_error,
+        confirmation_shift=shift_rel,
     )
