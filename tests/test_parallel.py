@@ -114,3 +114,15 @@ def test_failing_sweep_points_are_reported_and_the_rest_kept():
     assert all("RuntimeError: refused at" in msg for _, msg in pooled.failures)
     assert np.all(np.isfinite(pooled.eigenvalues[:3])) and np.all(np.isnan(pooled.eigenvalues[3:]))
     _same_sweep(serial, pooled)
+
+
+def test_stability_map_is_bitwise_the_same_on_dask(client):
+    from whirlrom.studies.maps import stability_map
+
+    case = ref.case("rigid")
+    grid = dict(pitch_frequency_hz=np.linspace(3.0, 6.0, 4), yaw_frequency_hz=np.linspace(3.0, 6.0, 3))
+    serial = stability_map(case, method="exact", **grid)
+    dask = stability_map(case, method="exact", executor=client.get_executor(), **grid)
+    assert np.array_equal(serial.damping, dask.damping)
+    assert [c.__dict__ for c in serial.crossings] == [c.__dict__ for c in dask.crossings]
+    assert len(serial.crossings) > 0

@@ -15,13 +15,14 @@ import numpy as np
 
 from ... import _validation as v
 from ..._threads import blas_confined
+from ...parallel import TaskFailure, is_serial, run_tasks
 from ...warnings import WhirlromWarning
 from ..case import WhirlCase
 from .boundary import grid_segments, trace_boundary
 from .parameters import OPERATING, check_parameters, design_value
 from .points import BATCHED_METHODS, METHODS, MapSpec, theodorsen_default
 from .result import GridCrossing, StabilityMap
-from .tasks import CrossingTask, GridTask, evaluator_for, run_crossing_tasks
+from .tasks import CrossingTask, GridTask, evaluator_for, run_crossing_tasks, run_task
 
 __all__ = ["stability_map"]
 
@@ -99,6 +100,7 @@ def stability_map(
     bracket=None,
     rtol: float | None = None,
     progress: bool = False,
+    executor=None,
     **values,
 ) -> StabilityMap:
     """Least damping of the coupled system over two parameters, and the stability boundary
@@ -137,6 +139,11 @@ def stability_map(
         ``pk``, whose spectra are identified).
     progress : bool
         Show progress bars (tqdm).
+    executor : None, str or concurrent.futures.Executor
+        Where the grid blocks and the grid lines' crossings run (:mod:`whirlrom.parallel`):
+        None (serial, default), ``"processes"`` or an Executor such as
+        ``dask.distributed.Client(...).get_executor()``; the map is bitwise the same. Each
+        worker builds its own hub models (identified spectra for ``rom``/``pk``).
     **values : float or array_like
         The map's parameters (names: :func:`~whirlrom.studies.maps.map_parameters`, e.g.
         ``pitch_frequency_hz``, ``yaw_frequency_hz``, ``stiffness``, ``pivot_distance``,
@@ -221,7 +228,7 @@ def stability_map(
     shape = (ys.size, xs.size)
 
     if method == "floquet":
-        bmap = _bracket_map(case, bracket, ctx, given, xs, ys, x_name, y_name, fixed_all, progress)
+        bmap = _bracket_map(case, bracket, ctx, given, xs, ys, x_name, y_name, fixed_all, progress, executor)
         damping, freq, lam, mode = bmap.damping, bmap.frequency_hz, bmap.eigenvalue, bmap.mode
         failures += [f for f in bmap.failures if not f[2].startswith("crossing:")]
         damping_method = bmap.method
@@ -237,9 +244,13 @@ def stability_map(
         t0 = time.perf_counter()
         damping, freq, lam, mode = (np.full(shape, np.nan), np.full(shape, np.nan),
                                     np.full(shape, np.nan + 0j), np.full(shape, "", dtype=object))
-        ev.prime_grid(xs, ys)
-        for task in _progress(_grid_tasks(spec, specs, xs, ys), progress, f"map: {method}"):
-            res = task.run(ev)
+        tasks = _grid_tasks(spec, specs, xs, ys)
+        if is_serial(executor):
+            ev.prime_grid(xs, ys)
+            results = [task.run(ev) for task in _progress(tasks, progress, f"map: {method}")]
+        else:
+            results = _checked(run_tasks(run_task, tasks, executor, progress=progress, desc=f"map: {method}"))
+        for task, res in zip(tasks, results, strict=True):
             for k, (i, j) in enumerate(task.index):
                 damping[j, i], freq[j, i], lam[j, i], mode[j, i] = (
                     res.damping[k], res.frequency_hz[k], res.eigenvalue[k], res.mode[k])
@@ -252,7 +263,7 @@ def stability_map(
 
     n_grid = ev.evaluations
     t0 = time.perf_counter()
-    roots = _crossings(spec, ev, segments, rtol, guess, widen, progress)
+    roots = _crossings(spec, ev, segments, rtol, guess, widen, progress, executor)
     timings["crossings"] = time.perf_counter() - t0
     crossings = []
     ny, nx = shape
@@ -322,7 +333,15 @@ def _progress(items, progress: bool, desc: str):
     return items
 
 
-def _crossings(spec, ev, segments, rtol, guess, widen, progress):
+def _checked(results: list) -> list:
+    """Task results, with a worker's failure (not a point's: those are values) raised."""
+    for r in results:
+        if isinstance(r, TaskFailure):
+            raise RuntimeError(f"stability map task failed in its worker: {r.error}")
+    return results
+
+
+def _crossings(spec, ev, segments, rtol, guess, widen, progress, executor=None):
     """Root finding on every segment, grouped into one task per grid line; the tasks of one
     map run together (lock-step), which batches the state-space methods' eigenproblems."""
     if not segments:
@@ -337,7 +356,10 @@ def _crossings(spec, ev, segments, rtol, guess, widen, progress):
             spec, tuple(segments[k] for k in idx), tuple(float(xtol[k]) for k in idx),
             None if guess is None else tuple(float(guess[k]) for k in idx), widen))
         order.extend(idx)
-    if spec.method not in BATCHED_METHODS and progress:
+    if not is_serial(executor):
+        results = _checked(run_tasks(run_task, tasks, executor, progress=progress,
+                                     desc=f"crossings: {spec.method}"))
+    elif spec.method not in BATCHED_METHODS and progress:
         results = [t.run(ev) for t in _progress(tasks, True, f"crossings: {spec.method}")]
     else:
         results = run_crossing_tasks(tasks, ev)
@@ -348,7 +370,8 @@ def _crossings(spec, ev, segments, rtol, guess, widen, progress):
     return out
 
 
-def _bracket_map(case, bracket, ctx, given, xs, ys, x_name, y_name, fixed, progress) -> StabilityMap:
+def _bracket_map(case, bracket, ctx, given, xs, ys, x_name, y_name, fixed, progress,
+                 executor=None) -> StabilityMap:
     """The map whose crossings bracket the Floquet ones: given, or computed."""
     if isinstance(bracket, StabilityMap):
         same = (
@@ -365,4 +388,5 @@ def _bracket_map(case, bracket, ctx, given, xs, ys, x_name, y_name, fixed, progr
             raise ValueError(f"bracket map must be an 'exact' or 'rom' map, got {bracket.method!r}")
         return bracket
     name = "exact" if bracket is None else v.choice("bracket", bracket, ("exact", "rom"))
-    return stability_map(case, method=name, context=ctx, parameters=given, progress=progress)
+    return stability_map(case, method=name, context=ctx, parameters=given, progress=progress,
+                         executor=executor)
