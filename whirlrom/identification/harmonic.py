@@ -71,11 +71,14 @@ class Harmonic:
     samples_per_period : int
         Samples per period in the analysis window (>= 4, default 32).
     rtol : float
-        CVODES relative tolerance.
+        CVODES relative tolerance (default 1e-9).
     atol_factor : float
         CVODES absolute tolerance per unit amplitude (``atol = atol_factor * A``).
-    integrator : {'bdf', 'adams'}
-        CVODES method (see :class:`~whirlrom.identification.pulse.Pulse`).
+    integrator : {'adams', 'bdf'}
+        CVODES method (see :class:`~whirlrom.identification.pulse.Pulse`). The defaults
+        (Adams, ``rtol=1e-9``; before whirlrom 0.2: BDF, ``1e-10``) give the same spectra to
+        about 1e-7 on the flap reference (the method's own error there is 1.4e-5) for a
+        quarter of the cost.
     settle_tol : float
         Transient level left at ``settle_time`` (default 1e-7) for the automatic settle time.
     periodicity_tol : float
@@ -90,9 +93,9 @@ class Harmonic:
     n_periods: int = 4
     settle_time: float | None = None
     samples_per_period: int = 32
-    rtol: float = 1e-10
+    rtol: float = 1e-9
     atol_factor: float = 1e-10
-    integrator: str = "bdf"
+    integrator: str = "adams"
     settle_tol: float = 1e-7
     periodicity_tol: float = 1e-4
 

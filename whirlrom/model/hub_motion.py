@@ -1,7 +1,7 @@
 """Parametric hub motions: ``X(t) = amplitude * direction * g(t; parameters)`` for shapes ``g``
 from a small family, so that one compiled propeller simulation serves every pulse, sine or
-ramp of that shape (the amplitude, direction and shape parameters are inputs of the compiled
-code, not constants in it).
+ramp (the amplitude, direction, shape weights and parameters are inputs of the compiled code,
+not constants in it).
 
 Shapes (``parameters`` in this order):
 
@@ -28,13 +28,21 @@ import numpy as np
 from .. import _validation as v
 from ..labels import HUB_DOFS
 
-__all__ = ["ShapedMotion", "MOTION_SHAPES", "shape_expression", "COS_EDGE_FRACTION"]
+__all__ = ["ShapedMotion", "MOTION_SHAPES", "shape_expression", "COS_EDGE_FRACTION", "FAMILY", "N_VALUES"]
 
 COS_EDGE_FRACTION = 1.0 / 20.0
 """Standard deviation of the error-function edges of the 1-cos pulse, in units of its width."""
 
 MOTION_SHAPES = {"gaussian": 2, "one-minus-cosine": 2, "sine": 1, "ramp": 1}
 """Shape names and their number of parameters."""
+
+FAMILY = "shaped"
+"""The one compiled-code family of every shape: a weighted sum of the shapes, the weights and
+parameters being inputs, so that one compiled simulation per model serves pulses, sines and
+ramps alike."""
+
+N_VALUES = 7 + sum(1 + n for n in MOTION_SHAPES.values())
+"""Length of :meth:`ShapedMotion.values`."""
 
 
 def shape_expression(shape: str, t, params):
@@ -112,39 +120,54 @@ class ShapedMotion:
 
     @property
     def family(self) -> str:
-        """The shape name (one compiled simulation per family)."""
-        return self.shape
+        """The compiled-code family: one for every shape (:data:`FAMILY`)."""
+        return FAMILY
 
     def values(self) -> np.ndarray:
-        """Numeric inputs of the compiled simulation: direction (6), amplitude, parameters."""
-        return np.array([*self.direction, self.amplitude, *self.parameters])
+        """Numeric inputs of the compiled simulation (:data:`N_VALUES`): direction (6),
+        amplitude, then per shape of :data:`MOTION_SHAPES` a weight and its parameters
+        (weight 1 for this motion's shape, 0 with harmless parameters for the others)."""
+        out = [*self.direction, self.amplitude]
+        for shape, n in MOTION_SHAPES.items():
+            if shape == self.shape:
+                out += [1.0, *self.parameters]
+            else:
+                out += [0.0] + [1.0] * n  # unused: finite everywhere, weighted out exactly
+        return np.array(out)
 
     @staticmethod
-    def n_values(shape: str) -> int:
-        """Length of :meth:`values` for ``shape``.
+    def n_values(shape: str | None = None) -> int:
+        """Length of :meth:`values` (the same for every shape).
 
         Parameters
         ----------
-        shape : str
-            One of :data:`MOTION_SHAPES`.
+        shape : str, optional
+            Ignored: all shapes share the layout.
         """
-        return 7 + MOTION_SHAPES[shape]
+        return N_VALUES
 
     @staticmethod
-    def symbolic_inputs(shape: str, t, q):
-        """``(X, X', X'')`` (18 expressions) of the family for the symbol vector ``q``
-        (:meth:`values` layout).
+    def symbolic_inputs(shape, t, q):
+        """``(X, X', X'')`` (18 expressions) for the symbol vector ``q`` (:meth:`values`
+        layout): ``A d sum_shape w_shape g_shape(t)`` and its derivatives.
+
+        A weight of 0 adds an exact zero, so the value of one shape is bitwise the value of
+        that shape alone.
 
         Parameters
         ----------
-        shape : str
-            One of :data:`MOTION_SHAPES`.
+        shape : str or None
+            Ignored: the expression covers every shape.
         t : casadi.SX
             Time symbol.
         q : casadi.SX
-            Symbols of :meth:`values`, length :meth:`n_values`.
+            Symbols of :meth:`values`, length :data:`N_VALUES`.
         """
-        g = shape_expression(shape, t, [q[7 + k] for k in range(MOTION_SHAPES[shape])])
+        g = 0.0
+        k = 7
+        for name, n in MOTION_SHAPES.items():
+            g = g + q[k] * shape_expression(name, t, [q[k + 1 + j] for j in range(n)])
+            k += 1 + n
         gd = ca.jacobian(g, t)
         gdd = ca.jacobian(gd, t)
         d, a = q[:6], q[6]

@@ -20,7 +20,7 @@ from ..propeller import OperatingPoint, Propeller
 from ..warnings import StabilityWarning
 from . import mbc
 from .compiled import CompiledFunctions, compiled_functions
-from .hub_motion import ShapedMotion
+from .hub_motion import FAMILY, MOTION_SHAPES, ShapedMotion
 from .symbolic import N_PARAMS, PropellerEquations, build_equations
 
 __all__ = ["PropellerModel", "TrimResult", "LinearPropeller", "SimulationResult", "AERO_MODELS"]
@@ -600,9 +600,9 @@ class PropellerModel:
         trim = self.trim(op)
         n = self.n_states
         x0 = trim.states if x0 is None else v.real_array("x0", x0, shape=(n,))
-        funs, _ = self._shaped_functions(motion.shape)
+        funs, _ = self._shaped_functions(motion.family)
         q = motion.values()
-        run = self._grid_function(funs, motion.shape, t, rtol, atol, max_num_steps, method, states)
+        run = self._grid_function(funs, motion.family, t, rtol, atol, max_num_steps, method, states)
         P = np.concatenate([trim.states, pnum, q])
         out = run(x0 - trim.states, P)
         loads = np.asarray(out[0]).T
@@ -612,13 +612,14 @@ class PropellerModel:
         X = np.asarray(out[2]) if n else np.zeros((0, t.size if states == "all" else 1))
         return self._result(op, t, trim, X, U_grid, loads)
 
-    def compiled_code(self, shape: str) -> CompiledFunctions:
-        """The compiled simulation functions of a motion shape (built on first use).
+    def compiled_code(self, shape: str = "gaussian") -> CompiledFunctions:
+        """The compiled simulation functions of the shaped motions (built on first use; one
+        build serves every shape, :data:`whirlrom.model.hub_motion.FAMILY`).
 
         Parameters
         ----------
         shape : str
-            One of :data:`whirlrom.model.hub_motion.MOTION_SHAPES`.
+            One of :data:`whirlrom.model.hub_motion.MOTION_SHAPES` (all share the build).
 
         Returns
         -------
@@ -626,7 +627,8 @@ class PropellerModel:
             ``.wait()`` blocks until the background build is done, ``.compiled`` tells
             whether compiled code is in use, ``.status`` describes it.
         """
-        return self._shaped_functions(shape)[0]
+        v.choice("shape", shape, tuple(MOTION_SHAPES))
+        return self._shaped_functions(FAMILY)[0]
 
     def _shaped_functions(self, shape: str):
         entry = self._shaped.get(shape)
@@ -655,7 +657,7 @@ class PropellerModel:
         loads = ca.Function(f"loads_{tag}", [x, t, p, q], [eq.loads(x, U, t, p)], {"cse": True})
         motion = ca.Function(f"motion_{tag}", [t, q], [U])
         funs = compiled_functions({dae.name(): dae, loads.name(): loads}, jacobians=(dae.name(),),
-                                  label=f"{self!r} ({shape} motion)")
+                                  label=f"{self!r} (shaped motions)")
         entry = (funs, motion)
         self._shaped[shape] = entry
         return entry

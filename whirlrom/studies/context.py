@@ -33,7 +33,7 @@ from .. import _validation as v
 from ..parallel import TaskFailure, run_tasks
 from .case import WhirlCase
 
-__all__ = ["SweepContext", "PARAMETRIC_KINDS", "parametric_kind"]
+__all__ = ["SweepContext", "PARAMETRIC_KINDS", "parametric_kind", "shared_model"]
 
 log = logging.getLogger(__name__)
 
@@ -43,6 +43,37 @@ _NODE_TRUST = 1.05
 
 PARAMETRIC_KINDS = ("auto", "similarity", "interpolation")
 """Values of ``SweepContext(parametric=...)`` besides ``False``."""
+
+
+_MODELS: dict = {}
+
+
+def shared_model(propeller, aero):
+    """The process's :class:`~whirlrom.model.PropellerModel` of ``(propeller, aero)``: built
+    once (the symbolic build takes a second for the flap model), shared by every context and
+    study of the process. A model is a value (its caches hold immutable results), so sharing
+    it changes nothing but the time.
+
+    Parameters
+    ----------
+    propeller : Propeller
+        The propeller.
+    aero : AeroModel or str
+        Its aerodynamic model.
+    """
+    from ..aero.strip import aero_model
+    from ..model import PropellerModel
+
+    key = (propeller, aero_model(aero))
+    try:
+        model = _MODELS.get(key)
+    except TypeError:  # an unhashable (user-defined) model: no sharing
+        return PropellerModel(propeller, aero)
+    if model is None:
+        if len(_MODELS) >= 4:
+            _MODELS.pop(next(iter(_MODELS)))
+        model = _MODELS[key] = PropellerModel(propeller, aero)
+    return model
 
 
 def parametric_kind(case: WhirlCase) -> str:
@@ -130,10 +161,9 @@ class SweepContext:
     @property
     def model(self):
         """The case's :class:`~whirlrom.model.PropellerModel` (built once)."""
-        from ..model import PropellerModel
 
         if self._model is None:
-            self._model = PropellerModel(self.case.propeller, self.case.aero)
+            self._model = shared_model(self.case.propeller, self.case.aero)
         return self._model
 
     @property

@@ -15,7 +15,7 @@ import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["run_demo", "DemoResult", "DEMO_METHODS"]
+__all__ = ["run_demo", "run_blade", "DemoTask", "DemoResult", "DEMO_METHODS"]
 
 log = logging.getLogger(__name__)
 
@@ -92,7 +92,103 @@ def _flutter_entry(sweep) -> dict | None:
     }
 
 
-def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_METHODS) -> DemoResult:
+@dataclass(frozen=True)
+class DemoTask:
+    """One blade model's part of the demo (a picklable task for :mod:`whirlrom.parallel`).
+
+    Parameters
+    ----------
+    blade : str
+        Reference blade variant.
+    out_dir : str
+        Output folder.
+    quick : bool
+        Coarse sweeps and no harmonic samples.
+    methods : tuple of str
+        Sweep methods.
+    progress : bool
+        Progress bars inside the task (serial runs only).
+    """
+
+    blade: str
+    out_dir: str
+    quick: bool = False
+    methods: tuple = DEMO_METHODS
+    progress: bool = False
+
+
+def run_blade(task: DemoTask) -> dict:
+    """Spectra and sweeps of one blade model: writes its files, returns its summary parts.
+
+    Parameters
+    ----------
+    task : DemoTask
+        What to run.
+
+    Returns
+    -------
+    dict
+        ``spectra``, ``flutter``, ``sweep_timings_s``, ``errors`` (stage -> message),
+        ``timings_s`` (stage -> s) and ``files`` (paths written).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from .figures import spectra_comparison, sweep_comparison
+
+    out = Path(task.out_dir)
+    blade, methods = task.blade, tuple(task.methods)
+    part: dict = {"spectra": None, "flutter": None, "sweep_timings_s": None, "errors": {}, "timings_s": {},
+                  "files": []}
+    for kind in ("spectra", "sweep"):
+        t0 = time.perf_counter()
+        try:
+            if kind == "spectra":
+                n_harmonic = 0 if task.quick or blade == "rigid" else 8
+                sc = spectra_comparison(blade, n_harmonic=n_harmonic, houbolt_reed=blade == "rigid")
+                entry = {"errors_vs_exact": sc.errors, "timings_s": sc.timings}
+                for name in ("pulse", "harmonic"):
+                    if name in sc.spectra:
+                        path = out / f"spectra_{blade}_{name}.h5"
+                        sc.spectra[name].save(path)
+                        part["files"].append(str(path))
+                if sc.rom is not None:
+                    path = out / f"rom_{blade}.h5"
+                    sc.rom.save(path)
+                    part["files"].append(str(path))
+                    entry["rom_states"] = sc.rom.n_states
+                fig_path = out / f"spectra_{blade}.png"
+                sc.figure.savefig(fig_path, dpi=120)
+                part["files"].append(str(fig_path))
+                part["spectra"] = entry
+            else:
+                n_speeds = 6 if task.quick else 12
+                cmp_ = sweep_comparison(blade, methods, n_speeds=n_speeds, progress=task.progress)
+                flut = {}
+                for m in methods:
+                    if m in cmp_.sweeps:
+                        sw = cmp_.sweeps[m]
+                        flut[m] = _flutter_entry(sw)
+                        path = out / f"sweep_{blade}_{m}.h5"
+                        sw.save(path)
+                        part["files"].append(str(path))
+                    else:
+                        flut[m] = {"error": cmp_.errors.get(m, "not run")}
+                part["flutter"] = flut
+                part["sweep_timings_s"] = cmp_.timings
+                if cmp_.figure is not None:
+                    fig_path = out / f"sweep_{blade}.png"
+                    cmp_.figure.savefig(fig_path, dpi=120)
+                    part["files"].append(str(fig_path))
+        except Exception as exc:  # noqa: BLE001 - report and continue with the next stage
+            log.error("demo stage %s %s failed:\n%s", kind, blade, traceback.format_exc())
+            part["errors"][f"{kind} {blade}"] = f"{type(exc).__name__}: {exc}"
+        part["timings_s"][f"{kind} {blade}"] = time.perf_counter() - t0
+    return part
+
+
+def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_METHODS,
+             executor="auto") -> DemoResult:
     """Run the reference case end to end and write the results to ``out_dir``.
 
     Parameters
@@ -105,13 +201,14 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
         Progress bars and stage messages on stderr.
     methods : sequence of str
         Sweep methods.
+    executor : 'auto', None, str or concurrent.futures.Executor
+        Where the two blade models' parts run (:mod:`whirlrom.parallel`). ``'auto'``
+        (default): two worker processes when the machine has at least two cores, else in this
+        process. The results are the same either way.
     """
-    import matplotlib
+    import os
 
-    matplotlib.use("Agg")
-    from tqdm.auto import tqdm
-
-    from .figures import spectra_comparison, sweep_comparison
+    from ..parallel import TaskFailure, run_tasks
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -122,8 +219,6 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
     timings: dict[str, float] = {}
     summary["timings_s"] = timings
     t_start = time.perf_counter()
-    stages = [("spectra", b) for b in ("rigid", "flap")] + [("sweep", b) for b in ("rigid", "flap")]
-    bar = tqdm(stages, desc="whirlrom demo", unit="stage", disable=not progress)
 
     def write_summary():
         timings["total"] = time.perf_counter() - t_start
@@ -131,53 +226,29 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
         tmp.write_text(json.dumps(summary, indent=2, default=str))
         tmp.replace(out / "summary.json")
 
-    for kind, blade in bar:
-        bar.set_postfix_str(f"{kind} {blade}")
-        t0 = time.perf_counter()
-        try:
-            if kind == "spectra":
-                sc = spectra_comparison(
-                    blade, n_harmonic=0 if quick or blade == "rigid" else 8, houbolt_reed=blade == "rigid"
-                )
-                entry = {"errors_vs_exact": sc.errors, "timings_s": sc.timings}
-                for name in ("pulse", "harmonic"):
-                    if name in sc.spectra:
-                        path = out / f"spectra_{blade}_{name}.h5"
-                        sc.spectra[name].save(path)
-                        res.files.append(path)
-                if sc.rom is not None:
-                    path = out / f"rom_{blade}.h5"
-                    sc.rom.save(path)
-                    res.files.append(path)
-                    entry["rom_states"] = sc.rom.n_states
-                fig_path = out / f"spectra_{blade}.png"
-                sc.figure.savefig(fig_path, dpi=120)
-                res.files.append(fig_path)
-                summary["spectra"][blade] = entry
-            else:
-                cmp_ = sweep_comparison(blade, methods, n_speeds=6 if quick else 12, progress=progress)
-                flut = {}
-                for m in methods:
-                    if m in cmp_.sweeps:
-                        sw = cmp_.sweeps[m]
-                        flut[m] = _flutter_entry(sw)
-                        path = out / f"sweep_{blade}_{m}.h5"
-                        sw.save(path)
-                        res.files.append(path)
-                    else:
-                        flut[m] = {"error": cmp_.errors.get(m, "not run")}
-                summary["flutter"][blade] = flut
-                summary.setdefault("sweep_timings_s", {})[blade] = cmp_.timings
-                if cmp_.figure is not None:
-                    fig_path = out / f"sweep_{blade}.png"
-                    cmp_.figure.savefig(fig_path, dpi=120)
-                    res.files.append(fig_path)
-        except Exception as exc:  # noqa: BLE001 - report and continue with the next stage
-            log.error("demo stage %s %s failed:\n%s", kind, blade, traceback.format_exc())
-            summary["errors"][f"{kind} {blade}"] = f"{type(exc).__name__}: {exc}"
-        timings[f"{kind} {blade}"] = time.perf_counter() - t0
-        write_summary()
-    bar.close()
+    if executor == "auto":
+        executor = "processes" if (os.cpu_count() or 1) >= 2 else None
+    from ..parallel import is_serial
+
+    serial = is_serial(executor)
+    tasks = [DemoTask(b, str(out), bool(quick), tuple(methods), progress and serial)
+             for b in ("rigid", "flap")]
+    write_summary()
+    parts = run_tasks(run_blade, tasks, executor, progress=progress, desc="whirlrom demo", max_workers=2)
+    for task, part in zip(tasks, parts, strict=True):
+        if isinstance(part, TaskFailure):
+            summary["errors"][task.blade] = part.error
+            continue
+        if part["spectra"] is not None:
+            summary["spectra"][task.blade] = part["spectra"]
+        if part["flutter"] is not None:
+            summary["flutter"][task.blade] = part["flutter"]
+        if part["sweep_timings_s"] is not None:
+            summary.setdefault("sweep_timings_s", {})[task.blade] = part["sweep_timings_s"]
+        summary["errors"].update(part["errors"])
+        timings.update(part["timings_s"])
+        res.files += [Path(f) for f in part["files"]]
+    timings["parallel"] = 0.0 if serial else 1.0
     write_summary()
     (out / "summary.txt").write_text(res.summary_text() + "\n")
     res.files += [out / "summary.json", out / "summary.txt"]

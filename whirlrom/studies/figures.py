@@ -111,15 +111,15 @@ def spectra_comparison(
     """
     from ..identification import Harmonic, identify
     from ..identification.houbolt_reed import houbolt_reed as hr_fn
-    from ..model import PropellerModel
     from ..plotting import plot_spectra
+    from .context import shared_model
 
     timings = {}
     prop = ref.propeller(blade)
     op = ref.operating_point()
     omega = np.linspace(0.0, 2 * math.pi * ref.BAND_HZ, ref.N_FREQUENCIES)
     t0 = time.perf_counter()
-    model = PropellerModel(prop, "wagner")
+    model = shared_model(prop, "wagner")
     lin = model.linearize(op)
     exact = TransferMatrix(omega, lin.transfer(omega), operating_point=op, provenance={"method": "exact"})
     timings["exact"] = time.perf_counter() - t0
@@ -130,6 +130,9 @@ def spectra_comparison(
     errors = {"pulse": _in_plane_error(pulse, exact)}
     styles = {"exact": None, "pulse": None}
     if n_harmonic:
+        # hundreds of seconds of simulated sines: worth waiting for the compiled code if its
+        # background build (started by the pulse runs) is still going
+        model.compiled_code().wait(timeout=120.0)
         t0 = time.perf_counter()
         w_h = np.linspace(0.0, 2 * math.pi * 80.0, n_harmonic + 1)[1:]
         harm = identify(model, op, excitation=Harmonic(omega=w_h), omega=w_h)
