@@ -208,8 +208,9 @@ class SweepContext:
         """Rotor speeds (rad/s) whose identified spectra are in the cache."""
         return list(self._spectra)
 
-    def identified_rom(self, rotor_speed: float):
-        """ROM fitted to :meth:`spectra` at ``rotor_speed`` (cached): no parametric model.
+    def rom(self, rotor_speed: float):
+        """ROM fitted to :meth:`spectra` at ``rotor_speed`` (cached): identified at that speed
+        (the parametric model: :meth:`parametric_rom`).
 
         Parameters
         ----------
@@ -239,7 +240,7 @@ class SweepContext:
             [self._param.reference] if self._param is not None else []
         )
         if not nodes:
-            return self.identified_rom(rotor_speed)
+            return self.rom(rotor_speed)
         om = float(rotor_speed)
         ref = min(nodes, key=lambda r: abs(np.log(r.operating_point.rotor_speed / om)))
         start = np.asarray(ref.poles) * (om / ref.operating_point.rotor_speed)
@@ -291,10 +292,10 @@ class SweepContext:
         )
         return self._store.get_or_compute(PropellerROM, "rom", key, lambda: fit_rom(tm, **opts))
 
-    def rom(self, rotor_speed: float):
-        """The ROM at ``rotor_speed``: from the parametric model when there is one (module
-        notes; built over the case's rotor speeds and ``rotor_speed`` if not prepared), else
-        :meth:`identified_rom`.
+    def parametric_rom(self, rotor_speed: float):
+        """The ROM at ``rotor_speed`` that the ``rom`` sweep method uses: from the parametric
+        model when there is one (module notes; built over the case's rotor speeds and
+        ``rotor_speed`` if not prepared), else :meth:`rom`.
 
         Parameters
         ----------
@@ -302,7 +303,7 @@ class SweepContext:
             Rotor speed, rad/s.
         """
         if self.parametric is None:
-            return self.identified_rom(rotor_speed)
+            return self.rom(rotor_speed)
         om = float(rotor_speed)
         rng = self._param_range
         if self._param is None or not (rng[0] * (1 - 1e-12) <= om <= rng[1] * (1 + 1e-12)):

@@ -198,7 +198,8 @@ def _solve_rom(ctx, rotor_speed, options) -> Modes:
     from ..coupling import CoupledSystem
 
     case = ctx.case
-    ms = CoupledSystem(case.structure, ctx.rom(rotor_speed), case.operating_point(rotor_speed)).modes()
+    op = case.operating_point(rotor_speed)
+    ms = CoupledSystem(case.structure, ctx.parametric_rom(rotor_speed), op).modes()
     return _name_flap_modes_by_whirl(ms, case)
 
 

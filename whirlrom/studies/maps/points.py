@@ -336,7 +336,7 @@ class MapEvaluator:
         elif method in ("rom", "pk"):
             if on_sweep_line(case, op):
                 tm = ctx.spectra(op.rotor_speed)
-                rom = ctx.identified_rom(op.rotor_speed) if method == "rom" else None
+                rom = ctx.rom(op.rotor_speed) if method == "rom" else None
             else:
                 tm, rom = self._identify(op, fit=method == "rom")
             out = resolve_hub_model(rom) if method == "rom" else tm
