@@ -528,7 +528,7 @@ y = { name = "yaw_frequency_hz", values = [4.0] }
     np.testing.assert_allclose(cfg.x.values, F_GRID, rtol=1e-15)
     assert cfg.fixed == {"rotor_speed": pytest.approx(1200.0 * math.pi / 30.0, rel=1e-15)}
     p.write_text(good + "colour = 'red'\n")
-    with pytest.raises(ValueError, match=r"\[map\]: unknown keys \['colour'\]"):
+    with pytest.raises(ValueError, match=r"m.toml:10: \[map\] unknown key 'colour'"):
         load_map_config(p)
     p.write_text(good.replace("values = [4.0]", "values = [4.0], num = 3"))
     with pytest.raises(ValueError, match="either values"):

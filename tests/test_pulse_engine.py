@@ -76,6 +76,10 @@ def test_shaped_motion_rejects_bad_arguments():
         ShapedMotion("sine", (1.0,), 1.0)
     with pytest.raises(ValueError, match="dof"):
         ShapedMotion("sine", (1.0,), 1.0, dof="q")
+    with pytest.raises(ValueError, match="pitch_direction"):
+        ShapedMotion("sine", (1.0,), 1.0, dof="y", pitch_direction=(1.0, 0.0))
+    with pytest.raises(ValueError, match="pitch_direction"):
+        ShapedMotion("sine", (1.0,), 1.0, direction=(0,) * 6, pitch_direction=(1.0,))
 
 
 # ---- simulations -----------------------------------------------------------------------------
@@ -95,6 +99,29 @@ def test_shaped_simulation_equals_the_symbolic_one():
     assert last.states.shape == (1, model.n_states)
     assert np.array_equal(last.states[0], shaped.states[-1])
     assert np.array_equal(last.hub_loads, shaped.hub_loads)
+
+
+@pytest.mark.parametrize("dof", ["pitch_1c", "pitch_1s"])
+def test_shaped_cyclic_pitch_simulation_equals_the_symbolic_one(dof):
+    """The compiled family with the pitch inputs against simulate(pitch=callable), which
+    builds the controlled ODE per call."""
+    model = _model()
+    op = ref.operating_point()
+    pulse, motion = _pulse_motion(dof)
+    assert motion.moves_pitch and motion.family != _pulse_motion()[1].family
+    t = np.arange(900) * pulse.step
+    generic = model.simulate(op, None, t, pitch=motion.pitch, rtol=1e-10, atol=1e-17)
+    shaped = model.simulate_shaped(op, motion, t, rtol=1e-10, atol=1e-17)
+    assert np.array_equal(generic.pitch, shaped.pitch)
+    k = ("pitch_1c", "pitch_1s").index(dof)
+    g = np.array([float(pulse.shape_function(tk)) for tk in t])
+    assert np.all(shaped.hub_motion == 0.0) and np.all(shaped.pitch[:, 1 - k] == 0.0)
+    assert np.allclose(shaped.pitch[:, k], 1e-6 * g, rtol=0, atol=1e-21)  # round-off of 1e-6 * g
+    y0, y1 = generic.perturbation_loads, shaped.perturbation_loads
+    # as for the hub pulse (observed 9.4e-10 and 6.9e-10 of the peak at rtol 1e-10)
+    assert np.max(np.abs(y0 - y1)) <= 1e-8 * np.max(np.abs(y0))
+    with pytest.raises(ValueError, match="one place"):
+        model.simulate(op, motion, t, pitch=motion.pitch)
 
 
 def test_simulate_dispatches_shaped_motions():

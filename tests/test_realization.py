@@ -45,12 +45,14 @@ def test_realize_is_minimal_and_exact():
     assert ss.inputs == ("u0", "u1", "u2") and ss.outputs == ("y0", "y1", "y2")
     s = np.concatenate([1j * np.linspace(0.0, 10.0, 101), 0.5 + 1j * np.linspace(-3, 3, 13)])
     ref = pole_residue_sum(s, poles, residues, poly)
-    # modal resolvent of the real block form vs the partial-fraction sum: round-off only
-    assert np.max(np.abs(ss.transfer_s(s) - ref)) < 1e-12 * np.max(np.abs(ref))
-    # eigenvalues of A are the poles, each repeated by the rank of its residue
+    # modal resolvent of the real block form (HubStateSpace.transfer_s) vs the partial-fraction
+    # sum: round-off only, observed 1.8e-14
+    assert np.max(np.abs(ss.transfer_s(s) - ref)) < 1e-13 * np.max(np.abs(ref))
+    # eigenvalues of A are the poles, each repeated by the rank of its residue (block
+    # diagonal: observed 8.9e-16)
     expected = np.repeat(poles, [1, 2, 1, 1, 3, 3])
     lam = np.sort_complex(np.linalg.eigvals(ss.A))
-    assert np.max(np.abs(lam - np.sort_complex(expected))) < 1e-10
+    assert np.max(np.abs(lam - np.sort_complex(expected))) < 1e-14
 
 
 def test_realize_pole_order_and_padding():
@@ -61,7 +63,9 @@ def test_realize_pole_order_and_padding():
     assert np.all(ss.D[1:] == 0)
     s = 1j * np.linspace(0.1, 5.0, 17)
     ref = pole_residue_sum(s, poles, residues, poly[:1])
-    assert np.max(np.abs(ss.transfer_s(s) - ref)) < 1e-12 * np.max(np.abs(ref))
+    # round-off of the modal resolvent (eigenvectors of the permuted block form): observed
+    # 3.9e-15 (4.4e-16 with the LU solve of 0.1)
+    assert np.max(np.abs(ss.transfer_s(s) - ref)) < 2e-14 * np.max(np.abs(ref))
 
 
 def test_rank_tol_truncates_small_singular_values():
@@ -88,7 +92,8 @@ def test_vector_fit_to_hub_state_space():
     omega = np.linspace(0.05, 12.0, 211)
     H_ss = hub.transfer(omega)
     H_fit = fit.evaluate(1j * omega)
-    assert np.max(np.abs(H_ss - H_fit)) < 1e-10 * np.max(np.abs(H_fit))
+    # round-off (and the truncated null directions): observed 2.9e-14; 3e-13
+    assert np.max(np.abs(H_ss - H_fit)) < 3e-13 * np.max(np.abs(H_fit))
     assert hub.inputs == ("y", "z", "theta") and hub.outputs == ("Fy", "Fz", "My")
 
 

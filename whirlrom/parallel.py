@@ -26,6 +26,7 @@ cancels the tasks not yet started. One progress bar (tqdm) follows the completed
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import traceback
@@ -149,10 +150,28 @@ def _failure(task, exc: BaseException, tb: str = "") -> TaskFailure:
 def _guarded(function: Callable, task):
     """``function(task)`` or its :class:`TaskFailure` (an exception of the task itself, not
     of the transport, becomes a value, so one bad task never loses the others)."""
-    try:
-        return _call(function, task)
-    except Exception as exc:  # noqa: BLE001 - reported with the task's parameters
-        return _failure(task, exc, traceback.format_exc())
+    from . import _interrupts
+
+    with _interrupts.recording():
+        try:
+            result = _call(function, task)
+        except Exception as exc:  # noqa: BLE001 - reported with the task's parameters
+            _interrupts.raise_if_interrupted()  # a SIGINT that compiled code turned into an error
+            return _failure(task, exc, traceback.format_exc())
+        _interrupts.raise_if_interrupted()  # a SIGINT that compiled code swallowed
+    return result
+
+
+def _interrupt_workers(pool) -> None:
+    """Pass an interrupt on to the workers of a pool created here. Ctrl-C in a terminal reaches
+    them anyway (one process group), but a SIGINT sent to this process alone would leave them
+    running and the pool's shutdown waiting for their tasks."""
+    import signal
+
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            if proc.is_alive():
+                os.kill(proc.pid, signal.SIGINT)
 
 
 def run_tasks(
@@ -214,9 +233,11 @@ def run_tasks(
                         results[k] = _failure(tasks[k], exc, "".join(traceback.format_exception(exc)))
                     if bar is not None:
                         bar.update()
-            except BaseException:
+            except BaseException as exc:
                 for fut in futures:
                     fut.cancel()
+                if owned and isinstance(exc, KeyboardInterrupt):
+                    _interrupt_workers(pool)
                 raise
     finally:
         if bar is not None:

@@ -12,8 +12,10 @@ rule projects out every harmonic ``k omega`` with ``k = 0, 2, 3, ..., samples_pe
 exactly, so the static offset and the nonlinear harmonics of the response drop out (unlike a
 pulse, where the even-order terms land in the band); combination frequencies with the
 N/rev periodicity of the nonlinear terms leak only by their amplitude over the number of
-samples. What remains is the transient left at ``settle_time`` (``settle_tol``) and the
-integration error. A second projection over the first and the last
+samples. That leakage dominates what remains (proportional to the amplitude, falling with
+``n_periods``: on the reference rigid blades 6.7e-6 of each entry's largest magnitude at the
+default 1e-6 and 4 periods, 1.7e-6 with 8 periods), before the transient left at
+``settle_time`` (``settle_tol``) and the integration error. A second projection over the first and the last
 half of the periods checks that the response is periodic (settled).
 
 ``omega = 0`` is handled as a static test: the offset ``A (1 - exp(-(t / tau)^2))`` is ramped
@@ -34,11 +36,11 @@ import numpy as np
 
 from .. import _validation as v
 from ..io import FrozenDict
-from ..labels import HUB_DOFS, entry_scales
+from ..labels import PROPELLER_INPUTS, entry_scales
 from ..model.hub_motion import ShapedMotion
 from ..model.propeller_model import INTEGRATION_METHODS
 from ..warnings import IdentificationWarning
-from .pulse import _normalize_amplitude, _simulate, resolve_amplitude
+from .pulse import _input_history, _normalize_amplitude, _simulate, resolve_amplitude
 
 __all__ = ["Harmonic", "HarmonicColumns", "harmonic_columns", "harmonic_response"]
 
@@ -127,7 +129,8 @@ class Harmonic:
         Parameters
         ----------
         dof : str
-            Hub DOF label (one of ``HUB_DOFS``).
+            Input label: a hub DOF (``HUB_DOFS``) or a cyclic-pitch input (``pitch_1c``,
+            ``pitch_1s``, rad).
         tip_radius : float
             Tip radius of the propeller, m (the default translation amplitude scales with it).
 
@@ -135,7 +138,7 @@ class Harmonic:
         -------
         float
         """
-        v.choice("dof", dof, HUB_DOFS)
+        v.choice("dof", dof, PROPELLER_INPUTS)
         return resolve_amplitude(self.amplitude, dof, tip_radius)
 
     def settle(self, decay_rate: float | None) -> float:
@@ -223,7 +226,6 @@ def harmonic_response(model, op, harmonic: Harmonic, dof: str, omega: float, amp
     settle_time : float
         s.
     """
-    j = HUB_DOFS.index(dof)
     atol = harmonic.atol_factor * amplitude
     label = f"harmonic run on {dof} at omega = {omega:.6g} rad/s"
     if omega == 0.0:
@@ -236,7 +238,7 @@ def harmonic_response(model, op, harmonic: Harmonic, dof: str, omega: float, amp
             motion = ShapedMotion("ramp", (tau,), sign * amplitude, dof=dof)
             runs.append(_simulate(model, op, motion, np.concatenate([[0.0], ta]), rtol=harmonic.rtol,
                                   atol=atol, label=label, method=harmonic.integrator))
-        u = 0.5 * (runs[0].hub_motion[1:, j] - runs[1].hub_motion[1:, j])
+        u = 0.5 * (_input_history(runs[0], dof)[1:] - _input_history(runs[1], dof)[1:])
         y = 0.5 * (runs[0].perturbation_loads[1:] - runs[1].perturbation_loads[1:])
         H = y.mean(axis=0) / u.mean()
         h = _STATIC_SAMPLES // 2
@@ -249,7 +251,7 @@ def harmonic_response(model, op, harmonic: Harmonic, dof: str, omega: float, amp
     motion = ShapedMotion("sine", (omega,), amplitude, dof=dof)
     res = _simulate(model, op, motion, np.concatenate([[0.0], ta]), rtol=harmonic.rtol,
                     atol=atol, label=label, method=harmonic.integrator)
-    u, y = res.hub_motion[1:, j], res.perturbation_loads[1:]
+    u, y = _input_history(res, dof)[1:], res.perturbation_loads[1:]
     e = np.exp(-1j * omega * ta)
 
     def project(sel):

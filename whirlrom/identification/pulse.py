@@ -79,13 +79,17 @@ in 0..90 Hz, rtol 1e-10, atol 1e-10 A):
   cancel in the hub sum to about 1e-10 N) takes over: 2e-5 at 1e-7 m (flap, Fz/y).
 
 The default amplitude is therefore 1e-6 rad for rotations and 1e-6 R (tip radius) for
-translations: about 1e-4 worst-entry error (7.5e-5 rigid, 1.3e-4 flap). ``symmetric=True``
-(the default) runs +A and -A and keeps half the difference; the even-order terms cancel and
-the error drops to about 6e-7 at the default amplitude on both reference blades (twice the
-simulations). Measured with the present defaults, the one-sided pulse leaves 7.3e-5 (rigid,
-rigid with mass), 8.6e-5 (rigid, 5 deg), 9.9e-5 (flap, 5 deg), 1.1e-4 (flap, quasi-steady)
-and 1.3e-4 (flap): even-order terms matter on every reference propeller, so the pair stays
-the default; ``symmetric=False`` halves the cost where a 1e-4 error is acceptable.
+translations: about 1e-4 worst-entry error with a one-sided pulse. ``symmetric=True`` (the
+default) runs +A and -A and keeps half the difference; the even-order terms cancel and what
+is left is set by the integration and record tolerances, not by the amplitude (*Simulation
+and error budget* above: 0.9e-6 to 3.5e-6 with the present defaults; with whirlrom 0.1's BDF
+at rtol 1e-9 and ``decay_tol`` 1e-5 it was 9.6e-7 rigid and 3.0e-6 flap, and on the rigid
+blades 1.4e-6 at an amplitude of 1e-5, 5.7e-6 with atol 1e-9 A, 3.4e-6 with ``decay_tol``
+1e-4). Twice the simulations. Measured with the present defaults, the one-sided pulse
+leaves 7.3e-5 (rigid, rigid with mass), 8.6e-5 (rigid, 5 deg), 9.9e-5 (flap, 5 deg), 1.1e-4
+(flap, quasi-steady) and 1.3e-4 (flap): even-order terms matter on every reference propeller,
+so the pair stays the default; ``symmetric=False`` halves the cost where a 1e-4 error is
+acceptable.
 """
 
 from __future__ import annotations
@@ -100,9 +104,16 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .. import _interrupts
 from .. import _validation as v
 from ..io import FrozenDict
-from ..labels import HUB_DOFS, entry_scales, vanishes_by_symmetry  # the last two: re-exported
+from ..labels import (  # entry_scales, vanishes_by_symmetry: re-exported
+    HUB_DOFS,
+    PITCH_INPUTS,
+    PROPELLER_INPUTS,
+    entry_scales,
+    vanishes_by_symmetry,
+)
 from ..model.hub_motion import COS_EDGE_FRACTION, ShapedMotion, shape_expression
 from ..model.propeller_model import INTEGRATION_METHODS
 from ..warnings import IdentificationWarning
@@ -121,7 +132,8 @@ log = logging.getLogger(__name__)
 PULSE_SHAPES = ("gaussian", "one-minus-cosine")
 
 DEFAULT_ROTATION_AMPLITUDE = 1e-6
-"""Default pulse amplitude of hub rotations (phi, theta, psi), rad (see the module notes)."""
+"""Default pulse amplitude of hub rotations (phi, theta, psi) and of the cyclic pitch
+(pitch_1c, pitch_1s), rad (see the module notes)."""
 
 DEFAULT_TRANSLATION_AMPLITUDE = 1e-6
 """Default pulse amplitude of hub translations (x, y, z) in units of the tip radius R."""
@@ -165,14 +177,14 @@ def _normalize_amplitude(value):
     else:
         raise TypeError(
             "amplitude must be None (defaults), a positive number (m or rad, every DOF) or a "
-            f"mapping {{dof: amplitude}} with dofs from {HUB_DOFS}; got {value!r}"
+            f"mapping {{dof: amplitude}} with dofs from {PROPELLER_INPUTS}; got {value!r}"
         )
     out = {}
     for dof, amp in items:
-        if dof not in HUB_DOFS:
-            raise ValueError(f"amplitude: unknown DOF {dof!r}; valid DOFs are {HUB_DOFS}")
+        if dof not in PROPELLER_INPUTS:
+            raise ValueError(f"amplitude: unknown DOF {dof!r}; valid DOFs are {PROPELLER_INPUTS}")
         out[dof] = v.real_scalar(f"amplitude[{dof!r}]", amp, low=0.0, low_open=True)
-    return tuple((d, out[d]) for d in HUB_DOFS if d in out)
+    return tuple((d, out[d]) for d in PROPELLER_INPUTS if d in out)
 
 
 def resolve_amplitude(spec, dof: str, tip_radius: float) -> float:
@@ -183,7 +195,8 @@ def resolve_amplitude(spec, dof: str, tip_radius: float) -> float:
     spec : None, float or tuple of (dof, float)
         Normalised amplitude field of :class:`Pulse` or :class:`~whirlrom.identification.harmonic.Harmonic`.
     dof : str
-        Hub DOF label.
+        Input label: a hub DOF or a cyclic-pitch input (``pitch_1c``, ``pitch_1s``: rad, with
+        the rotations' default).
     tip_radius : float
         Tip radius R of the propeller, m (scales the default translation amplitude).
     """
@@ -421,7 +434,8 @@ class Pulse:
         Parameters
         ----------
         dof : str
-            Hub DOF label (one of ``HUB_DOFS``).
+            Input label: a hub DOF (``HUB_DOFS``) or a cyclic-pitch input (``pitch_1c``,
+            ``pitch_1s``, rad).
         tip_radius : float
             Tip radius of the propeller, m (the default translation amplitude scales with it).
 
@@ -429,7 +443,7 @@ class Pulse:
         -------
         float
         """
-        v.choice("dof", dof, HUB_DOFS)
+        v.choice("dof", dof, PROPELLER_INPUTS)
         return resolve_amplitude(self.amplitude, dof, tip_radius)
 
     def settings(self) -> dict:
@@ -453,26 +467,41 @@ class Pulse:
 # ----------------------------------------------------------------------------------------
 # simulation helpers (shared with the harmonic method)
 # ----------------------------------------------------------------------------------------
-def _single_dof_motion(j: int, expr_of_t):
-    def motion(ts):
-        X = [0.0] * 6
-        X[j] = expr_of_t(ts)
-        return X
-    return motion
+def _input_history(res, dof: str) -> np.ndarray:
+    """The simulated history of the excited input ``dof`` (m or rad), shape (n_t,)."""
+    if dof in PITCH_INPUTS:
+        return res.pitch[:, PITCH_INPUTS.index(dof)]
+    return res.hub_motion[:, HUB_DOFS.index(dof)]
 
 
 def _simulate(model, op, motion, t, *, rtol, atol, x0=None, label="", method="bdf"):
+    """:func:`_run_simulation`; an interrupt stays a KeyboardInterrupt (CasADi reports a SIGINT
+    inside CVODES as a failed integration, see :mod:`whirlrom._interrupts`)."""
+    with _interrupts.recording():
+        try:
+            res = _run_simulation(model, op, motion, t, rtol=rtol, atol=atol, x0=x0, label=label,
+                                  method=method)
+        except Exception:
+            _interrupts.raise_if_interrupted()
+            raise
+        _interrupts.raise_if_interrupted()
+    return res
+
+
+def _run_simulation(model, op, motion, t, *, rtol, atol, x0=None, label="", method="bdf"):
     """``model.simulate`` (``simulate_shaped`` for a :class:`ShapedMotion`, when the model has
     it: compiled code, cached integrators) with failures turned into errors that name the run."""
     span = float(t[-1] - t[0])
     max_steps = int(max(100_000, 200 * t.size, 20_000 * span))
-    shaped = isinstance(motion, ShapedMotion) and hasattr(model, "simulate_shaped")
+    shaped = isinstance(motion, ShapedMotion)
     try:
-        if shaped:
+        if shaped and hasattr(model, "simulate_shaped"):
             res = model.simulate_shaped(op, motion, t, x0=x0, rtol=rtol, atol=atol, max_num_steps=max_steps,
                                         method=method, states="last")
         else:
-            res = model.simulate(op, motion, t, x0=x0, rtol=rtol, atol=atol, max_num_steps=max_steps)
+            # a model of its own without compiled simulations: the motion as CasADi callables
+            extra = {"pitch": motion.pitch} if shaped and motion.moves_pitch else {}
+            res = model.simulate(op, motion, t, x0=x0, rtol=rtol, atol=atol, max_num_steps=max_steps, **extra)
     except FloatingPointError as exc:
         raise FloatingPointError(
             f"{label}: the simulation produced non-finite hub loads ({exc}); reduce the "
@@ -525,7 +554,7 @@ class PulseRecord(v.FrozenPickle):
     Attributes
     ----------
     dof : str
-        The perturbed hub DOF.
+        The perturbed input (a hub DOF or a cyclic-pitch input).
     amplitude : float
         Pulse peak, m or rad.
     t : ndarray, shape (n_t,)
@@ -568,7 +597,7 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
     op : OperatingPoint
     pulse : Pulse
     dof : str
-        Perturbed hub DOF.
+        Perturbed input: a hub DOF or a cyclic-pitch input.
     amplitude : float
         Pulse peak, m or rad.
     duration : float, optional
@@ -585,7 +614,6 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
     -------
     PulseRecord
     """
-    j = HUB_DOFS.index(dof)
     dt = pulse.step
     a = pulse.exponential_window
     fixed = duration if duration is not None else pulse.duration
@@ -614,7 +642,7 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
 
     t = np.arange(n) * dt
     res = run(1.0, t)
-    u, y, x_last = res.hub_motion[:, j].copy(), res.perturbation_loads.copy(), res.states[-1]
+    u, y, x_last = _input_history(res, dof).copy(), res.perturbation_loads.copy(), res.states[-1]
     n_sim = 1
     tail, prev, win = _tail_levels(t, y, a, dof)
     # Extension in chunks (automatic record only), continuing the integration from the last
@@ -643,7 +671,7 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
         n_sim += 1
         ext += 1
         t = np.concatenate([t, t_new[1:]])
-        u = np.concatenate([u, res.hub_motion[1:, j]])
+        u = np.concatenate([u, _input_history(res, dof)[1:]])
         y = np.concatenate([y, res.perturbation_loads[1:]])
         x_last = res.states[-1]
         tail, prev, win = _tail_levels(t, y, a, dof)
@@ -651,7 +679,7 @@ def pulse_record(model, op, pulse: Pulse, dof: str, amplitude: float, *,
     if pulse.symmetric:
         res_m = run(-1.0, t)
         n_sim += 1
-        u = 0.5 * (u - res_m.hub_motion[:, j])
+        u = 0.5 * (u - _input_history(res_m, dof))
         y = 0.5 * (y - res_m.perturbation_loads)
         tail, prev, win = _tail_levels(t, y, a, dof)
     return PulseRecord(dof=dof, amplitude=amplitude, t=t, u=u, y=y, tail=tail, n_simulations=n_sim)
@@ -767,7 +795,8 @@ def pulse_columns(model, op, pulse: Pulse, dofs, omega, *, decay_rate: float | N
     op : OperatingPoint
     pulse : Pulse
     dofs : sequence of str
-        Hub DOFs to perturb, one simulation (two if symmetric) each.
+        Inputs to perturb (hub DOFs or cyclic-pitch inputs), one simulation (two if
+        symmetric) each.
     omega : ndarray, shape (n_freq,)
         Angular frequencies, rad/s.
     decay_rate : float, optional

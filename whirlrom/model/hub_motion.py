@@ -1,7 +1,10 @@
 """Parametric hub motions: ``X(t) = amplitude * direction * g(t; parameters)`` for shapes ``g``
 from a small family, so that one compiled propeller simulation serves every pulse, sine or
 ramp (the amplitude, direction, shape weights and parameters are inputs of the compiled code,
-not constants in it).
+not constants in it). The same shapes drive the cyclic pitch ``(pitch_1c, pitch_1s) =
+amplitude * pitch_direction * g(t)`` (rad): motions that move the pitch run on a second
+compiled family with the pitch inputs (:data:`FAMILY_PITCH`), so that the hub-only family
+stays the propeller's equations without them.
 
 Shapes (``parameters`` in this order):
 
@@ -26,9 +29,10 @@ import casadi as ca
 import numpy as np
 
 from .. import _validation as v
-from ..labels import HUB_DOFS
+from ..labels import HUB_DOFS, PITCH_INPUTS, PROPELLER_INPUTS
 
-__all__ = ["ShapedMotion", "MOTION_SHAPES", "shape_expression", "COS_EDGE_FRACTION", "FAMILY", "N_VALUES"]
+__all__ = ["ShapedMotion", "MOTION_SHAPES", "shape_expression", "COS_EDGE_FRACTION", "FAMILY",
+           "FAMILY_PITCH", "N_VALUES"]
 
 COS_EDGE_FRACTION = 1.0 / 20.0
 """Standard deviation of the error-function edges of the 1-cos pulse, in units of its width."""
@@ -41,8 +45,13 @@ FAMILY = "shaped"
 parameters being inputs, so that one compiled simulation per model serves pulses, sines and
 ramps alike."""
 
+FAMILY_PITCH = "shaped+pitch"
+"""The compiled-code family of motions that move the cyclic pitch: the hub family's inputs
+followed by the two pitch weights (:meth:`ShapedMotion.values`)."""
+
 N_VALUES = 7 + sum(1 + n for n in MOTION_SHAPES.values())
-"""Length of :meth:`ShapedMotion.values`."""
+"""Length of :meth:`ShapedMotion.values` of the hub family (:data:`FAMILY`); the pitch family
+appends the 2 pitch weights."""
 
 
 def shape_expression(shape: str, t, params):
@@ -87,11 +96,16 @@ class ShapedMotion:
     parameters : tuple of float
         Shape parameters (s, or rad/s for the sine).
     amplitude : float
-        Peak, m for translations and rad for rotations (the sign is the direction's).
+        Peak, m for translations and rad for rotations and the cyclic pitch (the sign is the
+        direction's).
     dof : str, optional
-        Hub DOF moved (``direction`` is then its unit vector).
+        Input moved: a hub DOF (``direction`` is then its unit vector) or a cyclic-pitch input
+        ``pitch_1c``, ``pitch_1s`` (``pitch_direction`` is then its unit vector, the hub at
+        rest).
     direction : tuple of 6 float, optional
         Weights of ``x .. psi`` (instead of ``dof``).
+    pitch_direction : tuple of 2 float, optional
+        Weights of ``pitch_1c, pitch_1s`` (with ``direction``; default zero: no pitch).
     """
 
     shape: str
@@ -99,6 +113,7 @@ class ShapedMotion:
     amplitude: float
     dof: str | None = None
     direction: tuple[float, ...] | None = None
+    pitch_direction: tuple[float, ...] | None = None
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -110,41 +125,84 @@ class ShapedMotion:
         set_(self, "parameters", params)
         set_(self, "amplitude", v.real_scalar("amplitude", self.amplitude))
         if (self.dof is None) == (self.direction is None):
-            raise ValueError("give exactly one of dof= (a hub DOF label) and direction= (6 weights)")
+            raise ValueError("give exactly one of dof= (an input label) and direction= (6 weights)")
+        if self.dof is not None and self.pitch_direction is not None:
+            raise ValueError("pitch_direction= goes with direction=, not with dof=")
+        d, c = np.zeros(6), np.zeros(len(PITCH_INPUTS))
         if self.dof is not None:
-            d = np.zeros(6)
-            d[HUB_DOFS.index(v.choice("dof", self.dof, HUB_DOFS))] = 1.0
+            dof = v.choice("dof", self.dof, PROPELLER_INPUTS)
+            if dof in PITCH_INPUTS:
+                c[PITCH_INPUTS.index(dof)] = 1.0
+            else:
+                d[HUB_DOFS.index(dof)] = 1.0
         else:
             d = v.real_array("direction", self.direction, shape=(6,))
+            if self.pitch_direction is not None:
+                c = v.real_array("pitch_direction", self.pitch_direction, shape=(len(PITCH_INPUTS),))
         set_(self, "direction", tuple(float(x) for x in d))
+        set_(self, "pitch_direction", tuple(float(x) for x in c))
+
+    @property
+    def moves_pitch(self) -> bool:
+        """Whether the motion moves the cyclic pitch (a nonzero ``pitch_direction``)."""
+        return any(x != 0.0 for x in self.pitch_direction)
 
     @property
     def family(self) -> str:
-        """The compiled-code family: one for every shape (:data:`FAMILY`)."""
-        return FAMILY
+        """The compiled-code family: one for every shape (:data:`FAMILY`), another for the
+        motions that move the cyclic pitch (:data:`FAMILY_PITCH`)."""
+        return FAMILY_PITCH if self.moves_pitch else FAMILY
 
     def values(self) -> np.ndarray:
-        """Numeric inputs of the compiled simulation (:data:`N_VALUES`): direction (6),
-        amplitude, then per shape of :data:`MOTION_SHAPES` a weight and its parameters
-        (weight 1 for this motion's shape, 0 with harmless parameters for the others)."""
+        """Numeric inputs of the compiled simulation (:meth:`n_values` of its family): direction
+        (6), amplitude, then per shape of :data:`MOTION_SHAPES` a weight and its parameters
+        (weight 1 for this motion's shape, 0 with harmless parameters for the others); in the
+        pitch family the 2 pitch weights follow."""
         out = [*self.direction, self.amplitude]
         for shape, n in MOTION_SHAPES.items():
             if shape == self.shape:
                 out += [1.0, *self.parameters]
             else:
                 out += [0.0] + [1.0] * n  # unused: finite everywhere, weighted out exactly
+        if self.moves_pitch:
+            out += list(self.pitch_direction)
         return np.array(out)
 
     @staticmethod
-    def n_values(shape: str | None = None) -> int:
+    def n_values(family: str | None = None) -> int:
         """Length of :meth:`values` (the same for every shape).
 
         Parameters
         ----------
-        shape : str, optional
-            Ignored: all shapes share the layout.
+        family : str, optional
+            :data:`FAMILY_PITCH` for the pitch family; anything else (a shape name, the hub
+            family, None): the hub family's :data:`N_VALUES`.
         """
-        return N_VALUES
+        return N_VALUES + len(PITCH_INPUTS) if family == FAMILY_PITCH else N_VALUES
+
+    @staticmethod
+    def _unit_shape(t, q):
+        g = 0.0
+        k = 7
+        for name, n in MOTION_SHAPES.items():
+            g = g + q[k] * shape_expression(name, t, [q[k + 1 + j] for j in range(n)])
+            k += 1 + n
+        return g
+
+    @staticmethod
+    def symbolic_pitch(t, q):
+        """``(pitch_1c, pitch_1s)`` (2 expressions) for the symbol vector ``q`` of the pitch
+        family (:meth:`values` layout): ``A c sum_shape w_shape g_shape(t)``.
+
+        Parameters
+        ----------
+        t : casadi.SX
+            Time symbol.
+        q : casadi.SX
+            Symbols of :meth:`values`, length ``n_values(FAMILY_PITCH)``.
+        """
+        g = ShapedMotion._unit_shape(t, q)
+        return q[6] * g * q[N_VALUES:N_VALUES + len(PITCH_INPUTS)]
 
     @staticmethod
     def symbolic_inputs(shape, t, q):
@@ -163,17 +221,31 @@ class ShapedMotion:
         q : casadi.SX
             Symbols of :meth:`values`, length :data:`N_VALUES`.
         """
-        g = 0.0
-        k = 7
-        for name, n in MOTION_SHAPES.items():
-            g = g + q[k] * shape_expression(name, t, [q[k + 1 + j] for j in range(n)])
-            k += 1 + n
+        g = ShapedMotion._unit_shape(t, q)
         gd = ca.jacobian(g, t)
         gdd = ca.jacobian(gd, t)
         d, a = q[:6], q[6]
         return ca.vertcat(a * g * d, a * gd * d, a * gdd * d)
 
     def __call__(self, t):
-        """``X(t)``: the 6 hub DOFs (m, rad) for a time symbol or number ``t``."""
+        """``X(t)``: the 6 hub DOFs (m, rad) for a time symbol or number ``t``.
+
+        Parameters
+        ----------
+        t : casadi.SX or float
+            Time, s.
+        """
         g = shape_expression(self.shape, t, self.parameters)
         return [self.amplitude * di * g for di in self.direction]
+
+    def pitch(self, t):
+        """``(pitch_1c(t), pitch_1s(t))``, rad, for a time symbol or number ``t`` (the ``pitch=``
+        function of :meth:`whirlrom.model.PropellerModel.simulate`).
+
+        Parameters
+        ----------
+        t : casadi.SX or float
+            Time, s.
+        """
+        g = shape_expression(self.shape, t, self.parameters)
+        return [self.amplitude * ci * g for ci in self.pitch_direction]

@@ -3,17 +3,23 @@
 Exact and pulse-identified hub spectra, harmonic reference samples, Houbolt-Reed derivatives,
 ROM fits, and rotor-speed sweeps for rigid and flap blades with every method; figures, HDF5
 files and ``summary.json`` in the output folder. A stage that fails is reported in the
-summary and the others still run.
+summary and the others still run. An interrupt (Ctrl-C) stops the demo: ``summary.json`` then
+says ``"complete": false, "interrupted": true`` and names the stage, and the KeyboardInterrupt
+is raised again. Every file is written whole (atomically) or not at all.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
+import os
 import time
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from .. import _interrupts
 
 __all__ = ["run_demo", "run_blade", "DemoTask", "DemoResult", "DEMO_METHODS"]
 
@@ -71,6 +77,9 @@ class DemoResult:
                     )
         for k, msg in self.summary.get("errors", {}).items():
             lines.append(f"  stage {k} failed: {msg}")
+        if self.summary.get("interrupted"):
+            lines.append(f"  INTERRUPTED during stage {self.summary.get('interrupted_stage')}: the results "
+                         "are incomplete")
         t = self.summary.get("timings_s", {})
         lines.append(
             f"  total {t.get('total', 0.0):.1f} s; stages: "
@@ -90,6 +99,18 @@ def _flutter_entry(sweep) -> dict | None:
         "frequency_hz": p.frequency_hz,
         "mode": p.mode,
     }
+
+
+def _save_figure(fig, path: Path) -> None:
+    # whole file or none: a temporary file renamed over the destination
+    tmp = path.with_name(f".whirlrom-fig-{os.getpid()}.tmp{path.suffix}")
+    try:
+        fig.savefig(tmp, dpi=120, format=path.suffix[1:])
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
 
 
 @dataclass(frozen=True)
@@ -117,6 +138,79 @@ class DemoTask:
     progress: bool = False
 
 
+def _run_stage(kind: str, task: DemoTask, part: dict) -> None:
+    """Run one stage (``spectra`` or ``sweep``) of ``task.blade``: write its files and put its
+    results into ``part`` (the keys of :func:`run_blade`'s result)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from .figures import spectra_comparison, sweep_comparison
+
+    out, blade, methods = Path(task.out_dir), task.blade, tuple(task.methods)
+    if kind == "spectra":
+        sc = spectra_comparison(blade, n_harmonic=0 if task.quick or blade == "rigid" else 8,
+                                houbolt_reed=blade == "rigid")
+        entry = {"errors_vs_exact": sc.errors, "timings_s": sc.timings}
+        for name in ("pulse", "harmonic"):
+            if name in sc.spectra:
+                path = out / f"spectra_{blade}_{name}.h5"
+                sc.spectra[name].save(path)
+                part["files"].append(str(path))
+        if sc.rom is not None:
+            path = out / f"rom_{blade}.h5"
+            sc.rom.save(path)
+            part["files"].append(str(path))
+            entry["rom_states"] = sc.rom.n_states
+        fig_path = out / f"spectra_{blade}.png"
+        _save_figure(sc.figure, fig_path)
+        part["files"].append(str(fig_path))
+        part["spectra"] = entry
+        return
+    cmp_ = sweep_comparison(blade, methods, n_speeds=6 if task.quick else 12, progress=task.progress)
+    flut = {}
+    for m in methods:
+        if m in cmp_.sweeps:
+            sw = cmp_.sweeps[m]
+            flut[m] = _flutter_entry(sw)
+            path = out / f"sweep_{blade}_{m}.h5"
+            sw.save(path)
+            part["files"].append(str(path))
+        else:
+            flut[m] = {"error": cmp_.errors.get(m, "not run")}
+    part["flutter"] = flut
+    part["sweep_timings_s"] = cmp_.timings
+    if cmp_.figure is not None:
+        fig_path = out / f"sweep_{blade}.png"
+        _save_figure(cmp_.figure, fig_path)
+        part["files"].append(str(fig_path))
+
+
+def _empty_part() -> dict:
+    return {"spectra": None, "flutter": None, "sweep_timings_s": None, "errors": {}, "timings_s": {},
+            "files": []}
+
+
+def _guarded_stage(kind: str, task: DemoTask, part: dict) -> None:
+    """:func:`_run_stage` with a failure recorded in ``part["errors"]``; an interrupt (also one
+    that compiled code turned into an error) raises KeyboardInterrupt."""
+    stage = f"{kind} {task.blade}"
+    t0 = time.perf_counter()
+    try:
+        _run_stage(kind, task, part)
+    except KeyboardInterrupt:
+        part["timings_s"][stage] = time.perf_counter() - t0
+        raise
+    except Exception as exc:  # noqa: BLE001 - report and continue with the next stage
+        part["timings_s"][stage] = time.perf_counter() - t0
+        if _interrupts.interrupted():  # a SIGINT that compiled code turned into an error
+            raise KeyboardInterrupt from exc
+        log.error("demo stage %s failed:\n%s", stage, traceback.format_exc())
+        part["errors"][stage] = f"{type(exc).__name__}: {exc}"
+        return
+    part["timings_s"][stage] = time.perf_counter() - t0
+    _interrupts.raise_if_interrupted()  # a SIGINT that compiled code swallowed
+
+
 def run_blade(task: DemoTask) -> dict:
     """Spectra and sweeps of one blade model: writes its files, returns its summary parts.
 
@@ -130,65 +224,21 @@ def run_blade(task: DemoTask) -> dict:
     dict
         ``spectra``, ``flutter``, ``sweep_timings_s``, ``errors`` (stage -> message),
         ``timings_s`` (stage -> s) and ``files`` (paths written).
+
+    Raises
+    ------
+    KeyboardInterrupt
+        On an interrupt (never reported as a failed stage).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from .figures import spectra_comparison, sweep_comparison
-
-    out = Path(task.out_dir)
-    blade, methods = task.blade, tuple(task.methods)
-    part: dict = {"spectra": None, "flutter": None, "sweep_timings_s": None, "errors": {}, "timings_s": {},
-                  "files": []}
-    for kind in ("spectra", "sweep"):
-        t0 = time.perf_counter()
-        try:
-            if kind == "spectra":
-                n_harmonic = 0 if task.quick or blade == "rigid" else 8
-                sc = spectra_comparison(blade, n_harmonic=n_harmonic, houbolt_reed=blade == "rigid")
-                entry = {"errors_vs_exact": sc.errors, "timings_s": sc.timings}
-                for name in ("pulse", "harmonic"):
-                    if name in sc.spectra:
-                        path = out / f"spectra_{blade}_{name}.h5"
-                        sc.spectra[name].save(path)
-                        part["files"].append(str(path))
-                if sc.rom is not None:
-                    path = out / f"rom_{blade}.h5"
-                    sc.rom.save(path)
-                    part["files"].append(str(path))
-                    entry["rom_states"] = sc.rom.n_states
-                fig_path = out / f"spectra_{blade}.png"
-                sc.figure.savefig(fig_path, dpi=120)
-                part["files"].append(str(fig_path))
-                part["spectra"] = entry
-            else:
-                n_speeds = 6 if task.quick else 12
-                cmp_ = sweep_comparison(blade, methods, n_speeds=n_speeds, progress=task.progress)
-                flut = {}
-                for m in methods:
-                    if m in cmp_.sweeps:
-                        sw = cmp_.sweeps[m]
-                        flut[m] = _flutter_entry(sw)
-                        path = out / f"sweep_{blade}_{m}.h5"
-                        sw.save(path)
-                        part["files"].append(str(path))
-                    else:
-                        flut[m] = {"error": cmp_.errors.get(m, "not run")}
-                part["flutter"] = flut
-                part["sweep_timings_s"] = cmp_.timings
-                if cmp_.figure is not None:
-                    fig_path = out / f"sweep_{blade}.png"
-                    cmp_.figure.savefig(fig_path, dpi=120)
-                    part["files"].append(str(fig_path))
-        except Exception as exc:  # noqa: BLE001 - report and continue with the next stage
-            log.error("demo stage %s %s failed:\n%s", kind, blade, traceback.format_exc())
-            part["errors"][f"{kind} {blade}"] = f"{type(exc).__name__}: {exc}"
-        part["timings_s"][f"{kind} {blade}"] = time.perf_counter() - t0
+    part = _empty_part()
+    with _interrupts.recording():
+        for kind in ("spectra", "sweep"):
+            _guarded_stage(kind, task, part)
     return part
 
 
 def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_METHODS,
-             executor="auto") -> DemoResult:
+             executor=None) -> DemoResult:
     """Run the reference case end to end and write the results to ``out_dir``.
 
     Parameters
@@ -201,55 +251,101 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
         Progress bars and stage messages on stderr.
     methods : sequence of str
         Sweep methods.
-    executor : 'auto', None, str or concurrent.futures.Executor
-        Where the two blade models' parts run (:mod:`whirlrom.parallel`). ``'auto'``
-        (default): two worker processes when the machine has at least two cores, else in this
-        process. The results are the same either way.
-    """
-    import os
+    executor : None, 'auto', str or concurrent.futures.Executor
+        Where the two blade models' parts run (:mod:`whirlrom.parallel`). ``None`` (default):
+        in this process, stage after stage (spectra rigid, spectra flap, sweep rigid, sweep
+        flap); ``'auto'`` (what ``whirlrom demo`` uses): two worker processes, one per blade
+        model, when the machine has at least two cores, else in this process. The results are
+        the same either way.
 
-    from ..parallel import TaskFailure, run_tasks
+    Returns
+    -------
+    DemoResult
+
+    Raises
+    ------
+    KeyboardInterrupt
+        After writing the summary of an interrupted run (``complete`` false).
+    """
+    with _interrupts.recording():  # a SIGINT swallowed by compiled code still stops the demo
+        return _run_demo(out_dir, quick, progress, tuple(methods), executor)
+
+
+def _run_demo(out_dir, quick, progress, methods, executor) -> DemoResult:
+    from ..parallel import TaskFailure, is_serial, run_tasks
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     res = DemoResult(out_dir=out)
     summary = res.summary
-    summary.update({"case": "reference case (docs/conventions.md#reference-case)", "spectra": {},
-                    "flutter": {}, "errors": {}})
+    summary.update({"case": "reference case (docs/conventions.md#reference-case)", "complete": False,
+                    "interrupted": False, "spectra": {}, "flutter": {}, "errors": {}})
     timings: dict[str, float] = {}
     summary["timings_s"] = timings
     t_start = time.perf_counter()
 
     def write_summary():
         timings["total"] = time.perf_counter() - t_start
-        tmp = out / ".summary.json.tmp"
-        tmp.write_text(json.dumps(summary, indent=2, default=str))
-        tmp.replace(out / "summary.json")
+        for name, text in (("summary.json", json.dumps(summary, indent=2, default=str)),
+                           ("summary.txt", res.summary_text() + "\n")):
+            tmp = out / f".{name}.tmp"
+            tmp.write_text(text)
+            tmp.replace(out / name)
+
+    def merge(blade, part):
+        for key in ("spectra", "flutter"):
+            if part[key] is not None:
+                summary[key][blade] = part[key]
+        if part["sweep_timings_s"] is not None:
+            summary.setdefault("sweep_timings_s", {})[blade] = part["sweep_timings_s"]
+        summary["errors"].update(part["errors"])
+        timings.update(part["timings_s"])
+        res.files.extend(Path(f) for f in part["files"])
+        part.update(_empty_part())
+
+    def stop(stage):
+        summary["interrupted"] = True
+        summary["interrupted_stage"] = stage
+        write_summary()
 
     if executor == "auto":
         executor = "processes" if (os.cpu_count() or 1) >= 2 else None
-    from ..parallel import is_serial
-
     serial = is_serial(executor)
-    tasks = [DemoTask(b, str(out), bool(quick), tuple(methods), progress and serial)
-             for b in ("rigid", "flap")]
+    summary["_executor"] = "this process" if serial else "two worker processes (one per blade model)"
+    write_summary()  # a run that is killed leaves "complete": false
+    blades = ("rigid", "flap")
+    tasks = {b: DemoTask(b, str(out), bool(quick), methods, progress and serial) for b in blades}
+    if serial:
+        from tqdm.auto import tqdm
+
+        stages = [(kind, b) for kind in ("spectra", "sweep") for b in blades]
+        bar = tqdm(stages, desc="whirlrom demo", unit="stage", disable=not progress)
+        for kind, blade in bar:
+            bar.set_postfix_str(f"{kind} {blade}")
+            part = _empty_part()
+            try:
+                _guarded_stage(kind, tasks[blade], part)
+            except KeyboardInterrupt:
+                bar.close()
+                merge(blade, part)
+                stop(f"{kind} {blade}")
+                raise
+            merge(blade, part)
+            write_summary()
+        bar.close()
+    else:
+        try:
+            parts = run_tasks(run_blade, list(tasks.values()), executor, progress=progress,
+                              desc="whirlrom demo", max_workers=2)
+        except KeyboardInterrupt:
+            stop("rigid and flap blade models (worker processes)")
+            raise
+        for blade, part in zip(blades, parts, strict=True):
+            if isinstance(part, TaskFailure):
+                summary["errors"][blade] = part.error
+            else:
+                merge(blade, part)
+    summary["complete"] = True
     write_summary()
-    parts = run_tasks(run_blade, tasks, executor, progress=progress, desc="whirlrom demo", max_workers=2)
-    for task, part in zip(tasks, parts, strict=True):
-        if isinstance(part, TaskFailure):
-            summary["errors"][task.blade] = part.error
-            continue
-        if part["spectra"] is not None:
-            summary["spectra"][task.blade] = part["spectra"]
-        if part["flutter"] is not None:
-            summary["flutter"][task.blade] = part["flutter"]
-        if part["sweep_timings_s"] is not None:
-            summary.setdefault("sweep_timings_s", {})[task.blade] = part["sweep_timings_s"]
-        summary["errors"].update(part["errors"])
-        timings.update(part["timings_s"])
-        res.files += [Path(f) for f in part["files"]]
-    timings["parallel"] = 0.0 if serial else 1.0
-    write_summary()
-    (out / "summary.txt").write_text(res.summary_text() + "\n")
     res.files += [out / "summary.json", out / "summary.txt"]
     return res

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .. import _eigen
+from .. import _eigen, _interrupts
 from .. import _validation as v
 from .._threads import blas_confined
 from ..modes import Modes
@@ -539,6 +539,7 @@ def flutter_sweep(
                         )
                     )
                 except Exception as exc:  # noqa: BLE001 - keep the sweep, report the failure
+                    _interrupts.raise_if_interrupted()
                     log.warning(
                         "flutter point of %s (%s) between %.4g and %.4g rad/s not found: %s",
                         labels[j],
@@ -582,9 +583,11 @@ def _solve_serial(ctx, method, speeds, options, progress, case):
         try:
             candidates.append(solve_point(ctx, method, om, options))
         except Exception as exc:  # noqa: BLE001 - a failing point must not lose the sweep
+            _interrupts.raise_if_interrupted()  # a SIGINT that compiled code turned into an error
             log.warning("%s at %.4g rad/s failed: %s", method, om, exc)
             failures.append((float(om), f"{type(exc).__name__}: {exc}"))
             candidates.append(None)
+        _interrupts.raise_if_interrupted()
     return candidates, failures
 
 
