@@ -39,7 +39,6 @@ import numpy as np
 
 import whirlrom
 from whirlrom import reference as ref
-from whirlrom.identification import identify
 from whirlrom.labels import entry_scales
 from whirlrom.studies.context import SweepContext
 from whirlrom.studies.sweep import flutter_sweep
@@ -163,8 +162,9 @@ def dask_target(n_runs: int) -> dict:
                 t_serial.append(dt)
                 dt, b = _timed(lambda: flutter_sweep(case, "pk", context=SweepContext(case), executor=ex))
                 t_dask.append(dt)
-                same &= bool(np.array_equal(a.eigenvalues, b.eigenvalues, equal_nan=True)
-                             and [p.__dict__ for p in a.flutter_points] == [p.__dict__ for p in b.flutter_points])
+                points_equal = ([p.__dict__ for p in a.flutter_points]
+                                == [p.__dict__ for p in b.flutter_points])
+                same &= bool(np.array_equal(a.eigenvalues, b.eigenvalues, equal_nan=True) and points_equal)
     finally:
         client.close()
         cluster.close()
@@ -172,7 +172,8 @@ def dask_target(n_runs: int) -> dict:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--before", default=None, help="checkout of the code before (e.g. /work/main)")
     parser.add_argument("--skip-demo", action="store_true")
@@ -191,25 +192,27 @@ def main(argv=None) -> dict:
 
     print(f"load average at start {rows['load_start']}, at end {rows['load_end']} (2 cores, shared)")
     for label, r in rows["pulse"].items():
-        print(f"pulse identification, flap in-plane, 1101 samples ({label}): median {r['pulse']:.3f} s vs exact H "
-              f"{r['exact'] * 1e3:.1f} ms = {r['pulse'] / r['exact']:.1f}x (target <= 25x); error vs exact "
-              f"{r['error']:.2e} (target <= 1e-5); first call of a fresh process {r['first']:.2f} s")
+        print(f"pulse identification, flap in-plane, 1101 samples ({label}): median {r['pulse']:.3f} s "
+              f"vs exact H {r['exact'] * 1e3:.1f} ms = {r['pulse'] / r['exact']:.1f}x (target <= 25x); "
+              f"error vs exact {r['error']:.2e} (target <= 1e-5); first call of a fresh process "
+              f"{r['first']:.2f} s")
     s = rows["sweep"]
     print(f"flap flutter sweep: ROM route {s['rom']:.2f} s vs exact route {s['exact']:.2f} s = "
           f"{s['rom'] / s['exact']:.1f}x (target <= 5x); flutter point {s['flutter_rom']:.6f} vs "
           f"{s['flutter_exact']:.6f} rad/s: {s['flutter_rel_error']:.2e} (target 1e-3), frequency "
           f"{s['frequency_rel_error']:.2e}; nodes {len(s['nodes'])} at "
-          f"{', '.join(f'{x:.1f}' for x in s['nodes'])} rad/s")
-    print(f"  interpolation at the located flutter point: estimate {s['estimate_at_flutter']:.2e} vs true error "
-          f"{s['true_error_at_flutter']:.2e} (exact linearisation); before the confirming node "
+          + ", ".join(f"{x:.1f}" for x in s["nodes"]) + " rad/s")
+    print(f"  interpolation at the located flutter point: estimate {s['estimate_at_flutter']:.2e} vs "
+          f"true error {s['true_error_at_flutter']:.2e} (exact linearisation); before the confirming node "
           f"{s['estimate_before_confirmation']:.2e}; confirmation shift {s['confirmation_shift']:.2e}")
     if "demo" in rows:
-        print(f"whirlrom demo (fresh process, incl. compilation): {rows['demo']['wall']:.1f} s (target <= 25 s); "
-              f"stages {json.dumps({k: round(v, 1) for k, v in rows['demo']['stages'].items()})}")
+        print(f"whirlrom demo (fresh process, incl. compilation): {rows['demo']['wall']:.1f} s "
+              "(target <= 25 s); stages "
+              + json.dumps({k: round(v, 1) for k, v in rows["demo"]["stages"].items()}))
     if "dask" in rows:
         d = rows["dask"]
-        print(f"flap pk sweep: serial {d['serial']:.2f} s, Dask LocalCluster 2 workers {d['dask']:.2f} s: speed-up "
-              f"{d['serial'] / d['dask']:.2f}x; results equal: {d['equal']}")
+        print(f"flap pk sweep: serial {d['serial']:.2f} s, Dask LocalCluster 2 workers {d['dask']:.2f} s: "
+              f"speed-up {d['serial'] / d['dask']:.2f}x; results equal: {d['equal']}")
     return rows
 
 

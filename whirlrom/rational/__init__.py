@@ -22,3 +22,12 @@ __all__ = [
 from .rom import FitAccuracy, PoleTable, PropellerROM, fit_rom  # noqa: E402
 
 __all__ += ["fit_rom", "PropellerROM", "FitAccuracy", "PoleTable"]
+
+from .parametric import (  # noqa: E402
+    InterpolatedROM,
+    SimilarityROM,
+    build_parametric_rom,
+    scale_to_speed,
+)
+
+__all__ += ["scale_to_speed", "SimilarityROM", "InterpolatedROM", "build_parametric_rom"]

@@ -35,7 +35,7 @@ interpolates ``H_hat`` in ``kappa`` by such a rational function (degree (2, 2) f
 nearest nodes; lower degrees with fewer), estimates the error by the difference to the
 interpolant from another five of the six nearest nodes, and fits a ROM to the interpolated
 spectra where a state space is needed (:meth:`InterpolatedROM.at`).
-:func:`build_interpolated_rom` places the nodes adaptively: a rotor speed is identified only
+:func:`build_parametric_rom` places the nodes adaptively: a rotor speed is identified only
 where the estimate exceeds the tolerance.
 """
 
@@ -59,7 +59,7 @@ __all__ = [
     "scale_to_speed",
     "SimilarityROM",
     "InterpolatedROM",
-    "build_interpolated_rom",
+    "build_parametric_rom",
     "spring_parameter",
     "scaled_operating_point",
 ]
@@ -423,7 +423,7 @@ class InterpolatedROM:
         all). A node at ``Omega_k`` is evaluated up to ``omega_max Omega_k / Omega`` for a
         target at ``Omega`` (``omega_max`` the top of :attr:`omega`); it serves the target
         when its band reaches that far (times ``band_factor``).
-        :func:`build_interpolated_rom` identifies each node over ``Omega_k / Omega_min``
+        :func:`build_parametric_rom` identifies each node over ``Omega_k / Omega_min``
         times the target band, so that every node serves every target.
     omega : array_like, optional
         The target band's frequency grid, rad/s, used by :meth:`at` and
@@ -703,7 +703,7 @@ def _band_top(rom: PropellerROM) -> float:
     return 2.0 * math.pi * 90.0
 
 
-def build_interpolated_rom(
+def build_parametric_rom(
     compute_nodes: Callable[[list[float]], list[PropellerROM]],
     rotor_speeds,
     *,

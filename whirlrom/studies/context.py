@@ -387,7 +387,7 @@ class SweepContext:
         progress : bool
             Progress bar over the node identifications.
         """
-        from ..rational.parametric import SimilarityROM, build_interpolated_rom
+        from ..rational.parametric import SimilarityROM, build_parametric_rom
 
         if self.parametric is None:
             return
@@ -410,7 +410,7 @@ class SweepContext:
                 return self._compute_nodes(new_speeds, existing, executor, progress)
 
             self._lo = lo
-            self._param = build_interpolated_rom(
+            self._param = build_parametric_rom(
                 compute,
                 np.concatenate([speeds, [lo, hi]]),
                 tol=self.parametric_tol,
