@@ -3,8 +3,16 @@
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +23,8 @@ from whirlrom.parallel import TaskFailure, is_serial, resolve_executor, run_task
 from whirlrom.studies.context import SweepContext
 from whirlrom.studies.sweep import flutter_sweep, get_method, register_method, unregister_method
 from whirlrom.warnings import WhirlromWarning
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +70,7 @@ def test_exact_sweep_is_bitwise_the_same_everywhere(client):
     case = ref.case("rigid").replace(rotor_speeds=_sweep_speeds())
     serial = flutter_sweep(case, "exact")
     pooled = flutter_sweep(case, "exact", executor="processes")
-    dask = flutter_sweep(case, "exact", executor=client.get_executor())
+    dask = flutter_sweep(case, method="exact", find_flutter=True, executor=client.get_executor())
     _same_sweep(serial, pooled)
     _same_sweep(serial, dask)
     assert serial.onset is not None
@@ -126,3 +136,75 @@ def test_stability_map_is_bitwise_the_same_on_dask(client):
     assert np.array_equal(serial.damping, dask.damping)
     assert [c.__dict__ for c in serial.crossings] == [c.__dict__ for c in dask.crossings]
     assert len(serial.crossings) > 0
+
+
+# ---- interrupts ------------------------------------------------------------------------------
+_POOL_SCRIPT = textwrap.dedent("""
+    import sys, time
+    from whirlrom.parallel import run_tasks
+    if __name__ == "__main__":
+        print("start", flush=True)
+        try:
+            run_tasks(time.sleep, [60.0, 60.0, 60.0], "processes", max_workers=2)
+        except KeyboardInterrupt:
+            print("interrupted", flush=True)
+            sys.exit(130)
+        print("finished", flush=True)
+""")
+
+
+def _env():
+    return dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+
+
+@pytest.mark.parametrize("delay", [0.05, 3.0])
+def test_an_interrupted_pool_stops_its_workers(tmp_path, delay):
+    """SIGINT to the calling process alone (not its process group): the workers stop too, and
+    the tasks the pool had queued do not start (else: 60 s per task); no worker traceback,
+    also while the workers are still starting (0.05 s)."""
+    script = tmp_path / "pool.py"
+    script.write_text(_POOL_SCRIPT)
+    proc = subprocess.Popen([sys.executable, str(script)], env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        assert proc.stdout.readline().strip() == "start"
+        time.sleep(delay)
+        t0 = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=40)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130 and "interrupted" in out, (out, err)
+    assert time.monotonic() - t0 < 20.0  # observed 0.4 s to 1.9 s
+    assert "Traceback" not in err, err
+
+
+@pytest.mark.slow
+def test_interrupted_demo_in_worker_processes(tmp_path):
+    """whirlrom demo runs its blade models in two worker processes; Ctrl-C (to the process
+    group, as a terminal sends it) stops it: exit code 130, no traceback, summary.json says
+    interrupted, no temporary file left."""
+    from whirlrom import cli
+
+    out_dir = tmp_path / "demo"
+    proc = subprocess.Popen([sys.executable, "-m", "whirlrom.cli", "demo", "--quick", "--out", str(out_dir)],
+                            env=_env(), cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    try:
+        time.sleep(8.0)  # the workers are identifying spectra by then
+        assert proc.poll() is None
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+    assert proc.returncode == cli.EXIT_INTERRUPTED, err
+    assert "Traceback" not in err and "interrupted" in err, err
+    summary = json.loads((out_dir / "summary.json").read_text())
+    assert summary["complete"] is False and summary["interrupted"] is True
+    assert "worker processes" in summary["interrupted_stage"]
+    assert not [p for p in out_dir.iterdir() if p.name.startswith(".")]

@@ -126,13 +126,33 @@ def resolve_executor(executor, max_workers: int | None = None):
     )
 
 
+_worker = {"busy": False, "interrupted": False}
+
+
+def _worker_sigint(signum, frame) -> None:
+    """SIGINT in a worker of a local pool: an interrupt of the running task (it unwinds, its
+    files are cleaned up, the pool hands it to the caller), or, between tasks, a quiet exit
+    (nothing to clean up; the pool's idle wait would otherwise print a traceback). Tasks the
+    pool had already queued for this worker are then refused (:func:`_guarded`)."""
+    _worker["interrupted"] = True
+    if _worker["busy"]:
+        raise KeyboardInterrupt
+    os._exit(130)
+
+
 def _init_worker(compile_dir: str) -> None:
-    """Worker start-up of a local pool: find the parent's compiled model code."""
+    """Worker start-up of a local pool: find the parent's compiled model code; interrupts as
+    :func:`_worker_sigint`."""
+    import signal
+
     from .cache import ENV_COMPILED_DIRS
 
     dirs = [d for d in os.environ.get(ENV_COMPILED_DIRS, "").split(os.pathsep) if d]
     if compile_dir not in dirs:
         os.environ[ENV_COMPILED_DIRS] = os.pathsep.join([*dirs, compile_dir])
+    signal.signal(signal.SIGINT, _worker_sigint)
+    if hasattr(signal, "pthread_sigmask"):  # started with SIGINT blocked (_workers_start_deaf)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def _call(function: Callable, task):
@@ -152,14 +172,41 @@ def _guarded(function: Callable, task):
     of the transport, becomes a value, so one bad task never loses the others)."""
     from . import _interrupts
 
-    with _interrupts.recording():
-        try:
-            result = _call(function, task)
-        except Exception as exc:  # noqa: BLE001 - reported with the task's parameters
-            _interrupts.raise_if_interrupted()  # a SIGINT that compiled code turned into an error
-            return _failure(task, exc, traceback.format_exc())
-        _interrupts.raise_if_interrupted()  # a SIGINT that compiled code swallowed
+    if _worker["interrupted"]:  # a worker that was interrupted starts nothing new
+        raise KeyboardInterrupt
+    _worker["busy"] = True
+    try:
+        with _interrupts.recording():
+            try:
+                result = _call(function, task)
+            except Exception as exc:  # noqa: BLE001 - reported with the task's parameters
+                _interrupts.raise_if_interrupted()  # a SIGINT that compiled code turned into an error
+                return _failure(task, exc, traceback.format_exc())
+            _interrupts.raise_if_interrupted()  # a SIGINT that compiled code swallowed
+    finally:
+        _worker["busy"] = False
     return result
+
+
+@contextlib.contextmanager
+def _workers_start_deaf(owned: bool):
+    """While a pool of our own starts its workers (on submit), SIGINT is blocked in this thread,
+    so that they start with it blocked (the signal mask is inherited) until their initializer
+    installs :func:`_worker_sigint`: a Ctrl-C while they import would otherwise print their
+    tracebacks. A SIGINT that arrives meanwhile stays pending and is delivered when the block
+    ends (here and in the workers): nothing is lost."""
+    import signal
+    import threading
+
+    if (not owned or not hasattr(signal, "pthread_sigmask")
+            or threading.current_thread() is not threading.main_thread()):
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def _interrupt_workers(pool) -> None:
@@ -221,10 +268,11 @@ def run_tasks(
                 if bar is not None:
                     bar.update()
         else:
-            futures: dict[Future, int] = {
-                pool.submit(_guarded, function, task): k for k, task in enumerate(tasks)
-            }
+            futures: dict[Future, int] = {}
             try:
+                with _workers_start_deaf(owned):
+                    for k, task in enumerate(tasks):
+                        futures[pool.submit(_guarded, function, task)] = k
                 for fut in as_completed(futures):
                     k = futures[fut]
                     try:
