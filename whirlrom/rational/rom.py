@@ -234,8 +234,12 @@ def fit_rom(
     method = v.choice("method", method, METHODS)
     n_req = _n_poles_arg(n_poles)
     tol = v.real_scalar("tol", tol, low=0.0, low_open=True)
+    if not isinstance(stable, bool | np.bool_):
+        raise TypeError(f"stable must be a bool, got {stable!r} ({type(stable).__name__})")
     stable = bool(stable)
     max_poles = v.integer("max_poles", max_poles, low=1)
+    # checked whatever the method uses it, so that a bad value never passes unnoticed
+    time_scale = v.real_scalar("time_scale", time_scale, low=0.0, low_open=True)
     if isinstance(rank_tol, str):
         v.choice("rank_tol", rank_tol, ("auto",))
     else:
@@ -278,7 +282,6 @@ def fit_rom(
                 f"method={method!r}: the cyclic-pitch columns {[tm.inputs[j] for j in proper_cols]} "
                 "need a fit without s and s^2 terms, which only method='vf' provides (or use "
                 "polynomial_order=0, or select the hub-DOF columns with tm.select(inputs=...))")
-        time_scale = v.real_scalar("time_scale", time_scale, low=0.0, low_open=True)
         if lag_poles is not None:
             beta = v.real_array("lag_poles", np.atleast_1d(lag_poles), ndim=1)
             orders = [beta.size]
@@ -359,7 +362,7 @@ def fit_rom(
         warnings.warn(
             f"fit_rom({method!r}): per-entry relative error {err:.3g} exceeds tol={tol:g} "
             f"(worst entry {o}/{i}, {poles.size} poles, {ss.n_states} states); {advice}.",
-            FitWarning, stacklevel=2)
+            FitWarning, stacklevel=v.user_stacklevel())
     bad = poles[_unstable(poles)]
     if bad.size:
         far = np.abs(bad) > 10.0 * float(np.max(np.abs(s)))
@@ -369,7 +372,7 @@ def fit_rom(
             f"fit_rom({method!r}): the ROM has {bad.size} unstable pole(s), e.g. {bad[0]:.4g} 1/s: "
             "it predicts an unstable isolated propeller. If the propeller is known to be stable, "
             f"refit with stable=True, fewer poles, or spectra with less noise.{hint}",
-            StabilityWarning, stacklevel=2)
+            StabilityWarning, stacklevel=v.user_stacklevel())
     return rom
 
 
