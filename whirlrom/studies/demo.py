@@ -21,7 +21,7 @@ from pathlib import Path
 
 from .. import _interrupts
 
-__all__ = ["run_demo", "run_blade", "DemoTask", "DemoResult", "DEMO_METHODS"]
+__all__ = ["run_demo", "run_stages", "DemoTask", "DemoResult", "DEMO_METHODS"]
 
 log = logging.getLogger(__name__)
 
@@ -113,14 +113,24 @@ def _save_figure(fig, path: Path) -> None:
         raise
 
 
+_STAGES = (("spectra", "rigid"), ("spectra", "flap"), ("sweep", "rigid"), ("sweep", "flap"))
+"""The stages in the order of a serial run."""
+
+_WORKER_PLAN = ((("sweep", "flap"),), (("spectra", "rigid"), ("sweep", "rigid"), ("spectra", "flap")))
+"""The stages of the two worker processes, the longest task first. Measured (full demo, two
+cores): sweep flap 20.5 s against spectra rigid 3.5 s + sweep rigid 6.5 s + spectra flap
+10.1 s; one worker per blade model would put 30.6 s on the flap worker."""
+
+
 @dataclass(frozen=True)
 class DemoTask:
-    """One blade model's part of the demo (a picklable task for :mod:`whirlrom.parallel`).
+    """Stages of the demo run in one process (a picklable task for :mod:`whirlrom.parallel`).
 
     Parameters
     ----------
-    blade : str
-        Reference blade variant.
+    stages : tuple of (str, str)
+        ``(kind, blade)`` pairs, kind ``"spectra"`` or ``"sweep"``, blade a reference blade
+        variant, run in this order.
     out_dir : str
         Output folder.
     quick : bool
@@ -131,22 +141,22 @@ class DemoTask:
         Progress bars inside the task (serial runs only).
     """
 
-    blade: str
+    stages: tuple
     out_dir: str
     quick: bool = False
     methods: tuple = DEMO_METHODS
     progress: bool = False
 
 
-def _run_stage(kind: str, task: DemoTask, part: dict) -> None:
-    """Run one stage (``spectra`` or ``sweep``) of ``task.blade``: write its files and put its
-    results into ``part`` (the keys of :func:`run_blade`'s result)."""
+def _run_stage(kind: str, blade: str, task: DemoTask, part: dict) -> None:
+    """Run one stage (``spectra`` or ``sweep``) of ``blade``: write its files and put its results
+    into ``part`` (the keys of :func:`run_stages`'s result)."""
     import matplotlib
 
     matplotlib.use("Agg")
     from .figures import spectra_comparison, sweep_comparison
 
-    out, blade, methods = Path(task.out_dir), task.blade, tuple(task.methods)
+    out, methods = Path(task.out_dir), tuple(task.methods)
     if kind == "spectra":
         sc = spectra_comparison(blade, n_harmonic=0 if task.quick or blade == "rigid" else 8,
                                 houbolt_reed=blade == "rigid")
@@ -164,7 +174,7 @@ def _run_stage(kind: str, task: DemoTask, part: dict) -> None:
         fig_path = out / f"spectra_{blade}.png"
         _save_figure(sc.figure, fig_path)
         part["files"].append(str(fig_path))
-        part["spectra"] = entry
+        part["spectra"][blade] = entry
         return
     cmp_ = sweep_comparison(blade, methods, n_speeds=6 if task.quick else 12, progress=task.progress)
     flut = {}
@@ -177,8 +187,8 @@ def _run_stage(kind: str, task: DemoTask, part: dict) -> None:
             part["files"].append(str(path))
         else:
             flut[m] = {"error": cmp_.errors.get(m, "not run")}
-    part["flutter"] = flut
-    part["sweep_timings_s"] = cmp_.timings
+    part["flutter"][blade] = flut
+    part["sweep_timings_s"][blade] = cmp_.timings
     if cmp_.figure is not None:
         fig_path = out / f"sweep_{blade}.png"
         _save_figure(cmp_.figure, fig_path)
@@ -186,17 +196,16 @@ def _run_stage(kind: str, task: DemoTask, part: dict) -> None:
 
 
 def _empty_part() -> dict:
-    return {"spectra": None, "flutter": None, "sweep_timings_s": None, "errors": {}, "timings_s": {},
-            "files": []}
+    return {"spectra": {}, "flutter": {}, "sweep_timings_s": {}, "errors": {}, "timings_s": {}, "files": []}
 
 
-def _guarded_stage(kind: str, task: DemoTask, part: dict) -> None:
+def _guarded_stage(kind: str, blade: str, task: DemoTask, part: dict) -> None:
     """:func:`_run_stage` with a failure recorded in ``part["errors"]``; an interrupt (also one
     that compiled code turned into an error) raises KeyboardInterrupt."""
-    stage = f"{kind} {task.blade}"
+    stage = f"{kind} {blade}"
     t0 = time.perf_counter()
     try:
-        _run_stage(kind, task, part)
+        _run_stage(kind, blade, task, part)
     except KeyboardInterrupt:
         part["timings_s"][stage] = time.perf_counter() - t0
         raise
@@ -211,8 +220,9 @@ def _guarded_stage(kind: str, task: DemoTask, part: dict) -> None:
     _interrupts.raise_if_interrupted()  # a SIGINT that compiled code swallowed
 
 
-def run_blade(task: DemoTask) -> dict:
-    """Spectra and sweeps of one blade model: writes its files, returns its summary parts.
+def run_stages(task: DemoTask) -> dict:
+    """Run the stages of ``task`` in this process: writes their files, returns their summary
+    parts.
 
     Parameters
     ----------
@@ -222,8 +232,9 @@ def run_blade(task: DemoTask) -> dict:
     Returns
     -------
     dict
-        ``spectra``, ``flutter``, ``sweep_timings_s``, ``errors`` (stage -> message),
-        ``timings_s`` (stage -> s) and ``files`` (paths written).
+        ``spectra`` and ``flutter`` (blade -> entry), ``sweep_timings_s`` (blade -> method ->
+        s), ``errors`` (stage -> message), ``timings_s`` (stage -> s) and ``files`` (paths
+        written).
 
     Raises
     ------
@@ -232,8 +243,8 @@ def run_blade(task: DemoTask) -> dict:
     """
     part = _empty_part()
     with _interrupts.recording():
-        for kind in ("spectra", "sweep"):
-            _guarded_stage(kind, task, part)
+        for kind, blade in task.stages:
+            _guarded_stage(kind, blade, task, part)
     return part
 
 
@@ -252,11 +263,11 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
     methods : sequence of str
         Sweep methods.
     executor : None, 'auto', str or concurrent.futures.Executor
-        Where the two blade models' parts run (:mod:`whirlrom.parallel`). ``None`` (default):
-        in this process, stage after stage (spectra rigid, spectra flap, sweep rigid, sweep
-        flap); ``'auto'`` (what ``whirlrom demo`` uses): two worker processes, one per blade
-        model, when the machine has at least two cores, else in this process. The results are
-        the same either way.
+        Where the stages run (:mod:`whirlrom.parallel`). ``None`` (default): in this process,
+        stage after stage (spectra rigid, spectra flap, sweep rigid, sweep flap); ``'auto'``
+        (what ``whirlrom demo`` uses): two worker processes when the machine has at least two
+        cores (the flap sweep in one, the other three stages in the other), else in this
+        process; or any executor for those two tasks. The results are the same either way.
 
     Returns
     -------
@@ -292,16 +303,13 @@ def _run_demo(out_dir, quick, progress, methods, executor) -> DemoResult:
             tmp.write_text(text)
             tmp.replace(out / name)
 
-    def merge(blade, part):
-        for key in ("spectra", "flutter"):
-            if part[key] is not None:
-                summary[key][blade] = part[key]
-        if part["sweep_timings_s"] is not None:
-            summary.setdefault("sweep_timings_s", {})[blade] = part["sweep_timings_s"]
+    def merge(part):
+        for key in ("spectra", "flutter", "sweep_timings_s"):
+            for blade, entry in part[key].items():
+                summary.setdefault(key, {})[blade] = entry
         summary["errors"].update(part["errors"])
         timings.update(part["timings_s"])
         res.files.extend(Path(f) for f in part["files"])
-        part.update(_empty_part())
 
     def stop(stage):
         summary["interrupted"] = True
@@ -311,40 +319,43 @@ def _run_demo(out_dir, quick, progress, methods, executor) -> DemoResult:
     if executor == "auto":
         executor = "processes" if (os.cpu_count() or 1) >= 2 else None
     serial = is_serial(executor)
-    summary["_executor"] = "this process" if serial else "two worker processes (one per blade model)"
+    summary["_executor"] = "this process" if serial else "two worker processes"
     write_summary()  # a run that is killed leaves "complete": false
-    blades = ("rigid", "flap")
-    tasks = {b: DemoTask(b, str(out), bool(quick), methods, progress and serial) for b in blades}
     if serial:
         from tqdm.auto import tqdm
 
-        stages = [(kind, b) for kind in ("spectra", "sweep") for b in blades]
-        bar = tqdm(stages, desc="whirlrom demo", unit="stage", disable=not progress)
+        task = DemoTask(_STAGES, str(out), bool(quick), methods, progress)
+        bar = tqdm(_STAGES, desc="whirlrom demo", unit="stage", disable=not progress)
         for kind, blade in bar:
             bar.set_postfix_str(f"{kind} {blade}")
             part = _empty_part()
             try:
-                _guarded_stage(kind, tasks[blade], part)
+                _guarded_stage(kind, blade, task, part)
             except KeyboardInterrupt:
                 bar.close()
-                merge(blade, part)
+                merge(part)
                 stop(f"{kind} {blade}")
                 raise
-            merge(blade, part)
+            merge(part)
             write_summary()
         bar.close()
     else:
+        tasks = [DemoTask(stages, str(out), bool(quick), methods, False) for stages in _WORKER_PLAN]
         try:
-            parts = run_tasks(run_blade, list(tasks.values()), executor, progress=progress,
-                              desc="whirlrom demo", max_workers=2)
+            parts = run_tasks(run_stages, tasks, executor, progress=progress, desc="whirlrom demo",
+                              max_workers=len(tasks))
         except KeyboardInterrupt:
-            stop("rigid and flap blade models (worker processes)")
+            stop("the stages in the worker processes")
             raise
-        for blade, part in zip(blades, parts, strict=True):
+        for task, part in zip(tasks, parts, strict=True):
             if isinstance(part, TaskFailure):
-                summary["errors"][blade] = part.error
+                summary["errors"][", ".join(f"{k} {b}" for k, b in task.stages)] = part.error
             else:
-                merge(blade, part)
+                merge(part)
+        # the serial run's order (spectra, flutter: rigid before flap)
+        for key in ("spectra", "flutter", "sweep_timings_s"):
+            if key in summary:
+                summary[key] = {b: summary[key][b] for b in ("rigid", "flap") if b in summary[key]}
     summary["complete"] = True
     write_summary()
     res.files += [out / "summary.json", out / "summary.txt"]
