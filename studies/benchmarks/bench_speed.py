@@ -96,9 +96,38 @@ def pulse_target(n_runs: int, before: str | None) -> dict:
         if path is None:
             continue
         env = {**os.environ, "PYTHONPATH": path}
+        # run in the checkout (python -c puts the working directory first on sys.path)
         res = subprocess.run([sys.executable, "-c", _PULSE_SCRIPT, str(n_runs)], env=env, capture_output=True,
-                             text=True, check=True, timeout=3600)
+                             text=True, check=True, timeout=3600, cwd=path)
         out[label] = json.loads(res.stdout.strip().splitlines()[-1])
+    return out
+
+
+_SWEEP_BEFORE_SCRIPT = textwrap.dedent("""
+    import json, time, warnings
+    from whirlrom import reference as ref
+    from whirlrom.studies.sweep import SweepContext, flutter_sweep
+    warnings.simplefilter("ignore")
+    case = ref.case("flap")
+    flutter_sweep(case, "exact", context=SweepContext(case))
+    t0 = time.perf_counter()
+    ex = flutter_sweep(case, "exact", context=SweepContext(case))
+    te = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    rs = flutter_sweep(case, "rom", context=SweepContext(case))
+    tr = time.perf_counter() - t0
+    print(json.dumps({"exact": te, "rom": tr, "flutter_exact": ex.onset.rotor_speed,
+                      "flutter_rom": rs.onset.rotor_speed}))
+""")
+
+
+def sweep_before(path: str) -> dict:
+    """The ROM and exact routes of the code before (one run each, in a subprocess)."""
+    env = {**os.environ, "PYTHONPATH": path}
+    res = subprocess.run([sys.executable, "-c", _SWEEP_BEFORE_SCRIPT], env=env, capture_output=True,
+                         text=True, check=True, timeout=3600, cwd=path)
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    out["flutter_rel_error"] = (out["flutter_rom"] - out["flutter_exact"]) / out["flutter_exact"]
     return out
 
 
@@ -134,11 +163,11 @@ def sweep_target(n_runs: int) -> dict:
     }
 
 
-def demo_target(out_dir: str) -> dict:
-    env = {**os.environ}
+def demo_target(out_dir: str, path: str | None = None) -> dict:
+    env = {**os.environ} if path is None else {**os.environ, "PYTHONPATH": path}
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "whirlrom.cli", "demo", "--out", out_dir], env=env, check=True,
-                   capture_output=True, timeout=3600)
+                   capture_output=True, timeout=3600, cwd=path)
     wall = time.perf_counter() - t0
     summary = json.loads((Path(out_dir) / "summary.json").read_text())
     return {"wall": wall, "stages": summary.get("timings_s", {})}
@@ -157,10 +186,14 @@ def dask_target(n_runs: int) -> dict:
             flutter_sweep(case, "pk", context=SweepContext(case), executor=ex, find_flutter=False)  # warm-up
             SweepContext(case).model.compiled_code().wait()
             t_serial, t_dask, same = [], [], True
-            for _ in range(n_runs):
-                dt, a = _timed(lambda: flutter_sweep(case, "pk", context=SweepContext(case)))
+            speeds = np.asarray(case.rotor_speeds)
+            for r in range(n_runs):
+                # speeds moved by 1e-9 per repetition: the workers keep the spectra of the cases
+                # they have seen, and a repetition must identify anew, as the serial run does
+                case_r = case.replace(rotor_speeds=tuple(speeds * (1.0 + 1e-9 * (r + 1))))
+                dt, a = _timed(lambda c=case_r: flutter_sweep(c, "pk", context=SweepContext(c)))
                 t_serial.append(dt)
-                dt, b = _timed(lambda: flutter_sweep(case, "pk", context=SweepContext(case), executor=ex))
+                dt, b = _timed(lambda c=case_r: flutter_sweep(c, "pk", context=SweepContext(c), executor=ex))
                 t_dask.append(dt)
                 points_equal = ([p.__dict__ for p in a.flutter_points]
                                 == [p.__dict__ for p in b.flutter_points])
@@ -184,8 +217,12 @@ def main(argv=None) -> dict:
     rows = {"load_start": _load()}
     rows["pulse"] = pulse_target(args.runs, args.before)
     rows["sweep"] = sweep_target(args.runs)
+    if args.before:
+        rows["sweep_before"] = sweep_before(args.before)
     if not args.skip_demo:
         rows["demo"] = demo_target(args.demo_out)
+        if args.before:
+            rows["demo_before"] = demo_target(args.demo_out + "-before", args.before)
     if not args.skip_dask:
         rows["dask"] = dask_target(args.runs)
     rows["load_end"] = _load()
@@ -205,10 +242,17 @@ def main(argv=None) -> dict:
     print(f"  interpolation at the located flutter point: estimate {s['estimate_at_flutter']:.2e} vs "
           f"true error {s['true_error_at_flutter']:.2e} (exact linearisation); before the confirming node "
           f"{s['estimate_before_confirmation']:.2e}; confirmation shift {s['confirmation_shift']:.2e}")
+    print("  ROM route's work (s): " + ", ".join(f"{k} {v:.2f}" for k, v in s["timings"].items()))
+    if "sweep_before" in rows:
+        b = rows["sweep_before"]
+        print(f"  before: ROM route {b['rom']:.2f} s vs exact route {b['exact']:.2f} s = "
+              f"{b['rom'] / b['exact']:.1f}x; flutter point {b['flutter_rel_error']:.2e} off the exact")
     if "demo" in rows:
         print(f"whirlrom demo (fresh process, incl. compilation): {rows['demo']['wall']:.1f} s "
               "(target <= 25 s); stages "
               + json.dumps({k: round(v, 1) for k, v in rows["demo"]["stages"].items()}))
+    if "demo_before" in rows:
+        print(f"  before: {rows['demo_before']['wall']:.1f} s")
     if "dask" in rows:
         d = rows["dask"]
         print(f"flap pk sweep: serial {d['serial']:.2f} s, Dask LocalCluster 2 workers {d['dask']:.2f} s: "
