@@ -79,17 +79,13 @@ in 0..90 Hz, rtol 1e-10, atol 1e-10 A):
   cancel in the hub sum to about 1e-10 N) takes over: 2e-5 at 1e-7 m (flap, Fz/y).
 
 The default amplitude is therefore 1e-6 rad for rotations and 1e-6 R (tip radius) for
-translations: about 1e-4 worst-entry error with a one-sided pulse. ``symmetric=True`` (the
-default) runs +A and -A and keeps half the difference; the even-order terms cancel and what
-is left is set by the integration and record tolerances, not by the amplitude (*Simulation
-and error budget* above: 0.9e-6 to 3.5e-6 with the present defaults; with whirlrom 0.1's BDF
-at rtol 1e-9 and ``decay_tol`` 1e-5 it was 9.6e-7 rigid and 3.0e-6 flap, and on the rigid
-blades 1.4e-6 at an amplitude of 1e-5, 5.7e-6 with atol 1e-9 A, 3.4e-6 with ``decay_tol``
-1e-4). Twice the simulations. Measured with the present defaults, the one-sided pulse
-leaves 7.3e-5 (rigid, rigid with mass), 8.6e-5 (rigid, 5 deg), 9.9e-5 (flap, 5 deg), 1.1e-4
-(flap, quasi-steady) and 1.3e-4 (flap): even-order terms matter on every reference propeller,
-so the pair stays the default; ``symmetric=False`` halves the cost where a 1e-4 error is
-acceptable.
+translations. ``symmetric=True`` (the default, twice the simulations) runs +A and -A and keeps
+half the difference: the even-order terms cancel, and what is left is set by the integration
+and record tolerances, not by the amplitude (*Simulation and error budget*; whirlrom 0.1's
+BDF at rtol 1e-9 left 9.6e-7 rigid, 3.0e-6 flap). The one-sided pulse leaves 7.3e-5 (rigid,
+rigid with mass), 8.6e-5 (rigid, 5 deg), 9.9e-5 (flap, 5 deg), 1.1e-4 (flap, quasi-steady) and
+1.3e-4 (flap): even-order terms matter on every reference propeller, so the pair stays the
+default; ``symmetric=False`` halves the cost where a 1e-4 error is acceptable.
 """
 
 from __future__ import annotations
