@@ -36,6 +36,7 @@ import numpy as np
 from ._version import __version__
 
 __all__ = [
+    "share_compiled_code_directory",
     "ENV_VAR",
     "ENV_COMPILED_DIRS",
     "cache_directory",
@@ -89,6 +90,20 @@ def cache_directory(cache_dir=None) -> Path | None:
     path = Path(cache_dir).expanduser()
     path.mkdir(parents=True, exist_ok=True)
     return path
+
+
+def share_compiled_code_directory(path) -> None:
+    """Build compiled model code into ``path``, another process's directory, instead of a
+    temporary one of this process (without a disk cache): the workers of a local pool build
+    into their parent's, so that a library one worker built is found by the others. The
+    directory stays its owner's (removed at its exit, not at this process's).
+
+    Parameters
+    ----------
+    path : str or Path
+        An existing directory.
+    """
+    _process_dir.update(pid=os.getpid(), path=str(path))
 
 
 def compiled_code_directory() -> Path:

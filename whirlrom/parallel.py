@@ -141,15 +141,17 @@ def _worker_sigint(signum, frame) -> None:
 
 
 def _init_worker(compile_dir: str) -> None:
-    """Worker start-up of a local pool: find the parent's compiled model code; interrupts as
-    :func:`_worker_sigint`."""
+    """Worker start-up of a local pool: find and build compiled model code in the parent's
+    directory; interrupts as :func:`_worker_sigint`."""
     import signal
 
-    from .cache import ENV_COMPILED_DIRS
+    from .cache import ENV_COMPILED_DIRS, cache_directory, share_compiled_code_directory
 
     dirs = [d for d in os.environ.get(ENV_COMPILED_DIRS, "").split(os.pathsep) if d]
     if compile_dir not in dirs:
         os.environ[ENV_COMPILED_DIRS] = os.pathsep.join([*dirs, compile_dir])
+    if cache_directory() is None and os.path.isdir(compile_dir):
+        share_compiled_code_directory(compile_dir)  # one build per model for all the workers
     signal.signal(signal.SIGINT, _worker_sigint)
     if hasattr(signal, "pthread_sigmask"):  # started with SIGINT blocked (_workers_start_deaf)
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
