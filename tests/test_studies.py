@@ -190,10 +190,10 @@ def test_demo_quick(tmp_path):
             assert methods[m]["mode"] == "backward whirl"
         for key in ("rotor_speed_rad_s", "airspeed_m_s", "frequency_hz", "mode"):
             assert key in exact
-    # identification and ROM against the exact spectra: observed pulse 9.6e-7 (rigid) and
-    # 3.0e-6 (flap), ROM 1.8e-5 and 3.4e-5 (acceptance 1e-3)
+    # identification and ROM against the exact spectra: observed pulse 2.2e-6 (rigid) and
+    # 9.4e-7 (flap), ROM 1.9e-5 and 3.4e-5 (acceptance 1e-3)
     errors = {b: summary["spectra"][b]["errors_vs_exact"] for b in ("rigid", "flap")}
-    assert errors["rigid"]["pulse"] < 5e-6 and errors["flap"]["pulse"] < 1e-5
+    assert errors["rigid"]["pulse"] < 5e-6 and errors["flap"]["pulse"] < 5e-6
     assert errors["rigid"]["rom"] < 1e-4 and errors["flap"]["rom"] < 1e-4
     houbolt = houbolt_reed_onset_rigid()[0]
     assert summary["flutter"]["rigid"]["houbolt_reed"]["rotor_speed_rad_s"] == pytest.approx(
