@@ -54,7 +54,8 @@ def demo(args) -> int:
     with usage():
         out = check_output_dir(args.out, "--out")
     try:
-        result = run_demo(out, quick=args.quick, progress=progress_wanted(_quiet(args)))
+        # the two blade models in two worker processes on a machine with two cores or more
+        result = run_demo(out, quick=args.quick, progress=progress_wanted(_quiet(args)), executor="auto")
     except KeyboardInterrupt:
         note("demo", f"interrupted; the stages done so far are in {out.resolve()} (summary.json: "
              "\"complete\": false)")

@@ -32,14 +32,15 @@ import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
 from .. import _validation as v
 from ..io import FrozenDict
 from ..labels import PROPELLER_INPUTS, entry_scales
+from ..model.hub_motion import ShapedMotion
+from ..model.propeller_model import INTEGRATION_METHODS
 from ..warnings import IdentificationWarning
-from .pulse import _excitation, _input_history, _normalize_amplitude, _simulate, resolve_amplitude
+from .pulse import _input_history, _normalize_amplitude, _simulate, resolve_amplitude
 
 __all__ = ["Harmonic", "HarmonicColumns", "harmonic_columns", "harmonic_response"]
 
@@ -76,9 +77,14 @@ class Harmonic:
     samples_per_period : int
         Samples per period in the analysis window (>= 4, default 32).
     rtol : float
-        CVODES relative tolerance.
+        CVODES relative tolerance (default 1e-9).
     atol_factor : float
         CVODES absolute tolerance per unit amplitude (``atol = atol_factor * A``).
+    integrator : {'adams', 'bdf'}
+        CVODES method (see :class:`~whirlrom.identification.pulse.Pulse`). The defaults
+        (Adams, ``rtol=1e-9``; before whirlrom 0.2: BDF, ``1e-10``) give the same spectra to
+        about 1e-7 on the flap reference (the method's own error there is 1.4e-5) for a
+        quarter of the cost.
     settle_tol : float
         Transient level left at ``settle_time`` (default 1e-7) for the automatic settle time.
     periodicity_tol : float
@@ -93,8 +99,9 @@ class Harmonic:
     n_periods: int = 4
     settle_time: float | None = None
     samples_per_period: int = 32
-    rtol: float = 1e-10
+    rtol: float = 1e-9
     atol_factor: float = 1e-10
+    integrator: str = "adams"
     settle_tol: float = 1e-7
     periodicity_tol: float = 1e-4
 
@@ -114,6 +121,7 @@ class Harmonic:
         set_(self, "samples_per_period", v.integer("samples_per_period", self.samples_per_period, low=4))
         set_(self, "rtol", v.real_scalar("rtol", self.rtol, low=0.0, low_open=True, high=1e-3))
         set_(self, "atol_factor", v.real_scalar("atol_factor", self.atol_factor, low=0.0, low_open=True))
+        set_(self, "integrator", v.choice("integrator", self.integrator, INTEGRATION_METHODS))
         set_(self, "settle_tol",
              v.real_scalar("settle_tol", self.settle_tol, low=0.0, high=1.0, low_open=True, high_open=True))
         set_(self, "periodicity_tol",
@@ -163,7 +171,7 @@ class Harmonic:
                 self.amplitude if isinstance(self.amplitude, float) else dict(self.amplitude)),
             "n_periods": self.n_periods, "settle_time": self.settle_time,
             "samples_per_period": self.samples_per_period, "rtol": self.rtol,
-            "atol_factor": self.atol_factor, "settle_tol": self.settle_tol,
+            "atol_factor": self.atol_factor, "integrator": self.integrator, "settle_tol": self.settle_tol,
             "periodicity_tol": self.periodicity_tol,
         }
 
@@ -232,9 +240,9 @@ def harmonic_response(model, op, harmonic: Harmonic, dof: str, omega: float, amp
         ta = 2.0 * settle_time + np.arange(_STATIC_SAMPLES) * (settle_time / (4 * _STATIC_SAMPLES))
         runs = []
         for sign in (1.0, -1.0):
-            exc = _excitation(dof, lambda ts, sg=sign: sg * amplitude * (1.0 - ca.exp(-((ts / tau) ** 2))))
-            runs.append(_simulate(model, op, exc.pop("motion"), np.concatenate([[0.0], ta]),
-                                  rtol=harmonic.rtol, atol=atol, label=label, **exc))
+            motion = ShapedMotion("ramp", (tau,), sign * amplitude, dof=dof)
+            runs.append(_simulate(model, op, motion, np.concatenate([[0.0], ta]), rtol=harmonic.rtol,
+                                  atol=atol, label=label, method=harmonic.integrator))
         u = 0.5 * (_input_history(runs[0], dof)[1:] - _input_history(runs[1], dof)[1:])
         y = 0.5 * (runs[0].perturbation_loads[1:] - runs[1].perturbation_loads[1:])
         H = y.mean(axis=0) / u.mean()
@@ -245,9 +253,9 @@ def harmonic_response(model, op, harmonic: Harmonic, dof: str, omega: float, amp
     spp = harmonic.samples_per_period
     n = harmonic.n_periods * spp
     ta = settle_time + np.arange(n) * (period / spp)
-    exc = _excitation(dof, lambda ts: amplitude * ca.sin(omega * ts))
-    res = _simulate(model, op, exc.pop("motion"), np.concatenate([[0.0], ta]), rtol=harmonic.rtol,
-                    atol=atol, label=label, **exc)
+    motion = ShapedMotion("sine", (omega,), amplitude, dof=dof)
+    res = _simulate(model, op, motion, np.concatenate([[0.0], ta]), rtol=harmonic.rtol,
+                    atol=atol, label=label, method=harmonic.integrator)
     u, y = _input_history(res, dof)[1:], res.perturbation_loads[1:]
     e = np.exp(-1j * omega * ta)
 

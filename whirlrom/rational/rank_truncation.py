@@ -198,6 +198,9 @@ def _realise(s, H, model, scales, ew, *, rank_tol, tol, poly_mask=None):
         ss = realize(poles, residues, poly, rank_tol=1e-10)
     else:
         poly[: polynomial.shape[0]] = polynomial
+        # the residues the realisation keeps, so that the ROM's pole-residue form and its
+        # (A, B, C, D) describe the same model (PropellerROM checks that they do)
+        residues = _rank_truncated(poles, residues, rank_tol)
         ss = realize(poles, residues, poly, rank_tol=rank_tol)
         ranks = np.zeros(poles.size, np.int64)
         for g in _pole_groups(poles):
@@ -210,6 +213,24 @@ def _realise(s, H, model, scales, ew, *, rank_tol, tol, poly_mask=None):
         logger.debug("rank bookkeeping %d != %d states; recounting", int(ranks.sum()), ss.n_states)
         ranks = _recount(ss, poles)
     return ss, residues, ranks
+
+
+def _rank_truncated(poles, residues, rank_tol: float) -> np.ndarray:
+    """Each residue cut to its singular values above ``rank_tol`` times the largest, as
+    :func:`~whirlrom.rational.realize` cuts it (the real part for a real pole, the upper pole of
+    a pair and its conjugate)."""
+    from .realization import _rank
+
+    out = np.array(residues, complex)
+    for g in _pole_groups(poles):
+        real = len(g) == 1
+        U, S, Vh = np.linalg.svd(out[g[0]].real if real else out[g[0]])
+        rho = _rank(S, rank_tol)
+        cut = (U[:, :rho] * S[:rho]) @ Vh[:rho]
+        out[g[0]] = cut
+        if not real:
+            out[g[1]] = np.conj(cut)
+    return out
 
 
 def _recount(ss, poles) -> np.ndarray:

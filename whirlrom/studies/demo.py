@@ -21,7 +21,7 @@ from pathlib import Path
 
 from .. import _interrupts
 
-__all__ = ["run_demo", "DemoResult", "DEMO_METHODS"]
+__all__ = ["run_demo", "run_stages", "DemoTask", "DemoResult", "DEMO_METHODS"]
 
 log = logging.getLogger(__name__)
 
@@ -113,7 +113,143 @@ def _save_figure(fig, path: Path) -> None:
         raise
 
 
-def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_METHODS) -> DemoResult:
+_STAGES = (("spectra", "rigid"), ("spectra", "flap"), ("sweep", "rigid"), ("sweep", "flap"))
+"""The stages in the order of a serial run."""
+
+_WORKER_PLAN = ((("sweep", "flap"),), (("spectra", "rigid"), ("sweep", "rigid"), ("spectra", "flap")))
+"""The stages of the two worker processes, the longest task first. Measured (full demo, two
+cores): sweep flap 20.5 s against spectra rigid 3.5 s + sweep rigid 6.5 s + spectra flap
+10.1 s; one worker per blade model would put 30.6 s on the flap worker."""
+
+
+@dataclass(frozen=True)
+class DemoTask:
+    """Stages of the demo run in one process (a picklable task for :mod:`whirlrom.parallel`).
+
+    Parameters
+    ----------
+    stages : tuple of (str, str)
+        ``(kind, blade)`` pairs, kind ``"spectra"`` or ``"sweep"``, blade a reference blade
+        variant, run in this order.
+    out_dir : str
+        Output folder.
+    quick : bool
+        Coarse sweeps and no harmonic samples.
+    methods : tuple of str
+        Sweep methods.
+    progress : bool
+        Progress bars inside the task (serial runs only).
+    """
+
+    stages: tuple
+    out_dir: str
+    quick: bool = False
+    methods: tuple = DEMO_METHODS
+    progress: bool = False
+
+
+def _run_stage(kind: str, blade: str, task: DemoTask, part: dict) -> None:
+    """Run one stage (``spectra`` or ``sweep``) of ``blade``: write its files and put its results
+    into ``part`` (the keys of :func:`run_stages`'s result)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from .figures import spectra_comparison, sweep_comparison
+
+    out, methods = Path(task.out_dir), tuple(task.methods)
+    if kind == "spectra":
+        sc = spectra_comparison(blade, n_harmonic=0 if task.quick or blade == "rigid" else 8,
+                                houbolt_reed=blade == "rigid")
+        entry = {"errors_vs_exact": sc.errors, "timings_s": sc.timings}
+        for name in ("pulse", "harmonic"):
+            if name in sc.spectra:
+                path = out / f"spectra_{blade}_{name}.h5"
+                sc.spectra[name].save(path)
+                part["files"].append(str(path))
+        if sc.rom is not None:
+            path = out / f"rom_{blade}.h5"
+            sc.rom.save(path)
+            part["files"].append(str(path))
+            entry["rom_states"] = sc.rom.n_states
+        fig_path = out / f"spectra_{blade}.png"
+        _save_figure(sc.figure, fig_path)
+        part["files"].append(str(fig_path))
+        part["spectra"][blade] = entry
+        return
+    cmp_ = sweep_comparison(blade, methods, n_speeds=6 if task.quick else 12, progress=task.progress)
+    flut = {}
+    for m in methods:
+        if m in cmp_.sweeps:
+            sw = cmp_.sweeps[m]
+            flut[m] = _flutter_entry(sw)
+            path = out / f"sweep_{blade}_{m}.h5"
+            sw.save(path)
+            part["files"].append(str(path))
+        else:
+            flut[m] = {"error": cmp_.errors.get(m, "not run")}
+    part["flutter"][blade] = flut
+    part["sweep_timings_s"][blade] = cmp_.timings
+    if cmp_.figure is not None:
+        fig_path = out / f"sweep_{blade}.png"
+        _save_figure(cmp_.figure, fig_path)
+        part["files"].append(str(fig_path))
+
+
+def _empty_part() -> dict:
+    return {"spectra": {}, "flutter": {}, "sweep_timings_s": {}, "errors": {}, "timings_s": {}, "files": []}
+
+
+def _guarded_stage(kind: str, blade: str, task: DemoTask, part: dict) -> None:
+    """:func:`_run_stage` with a failure recorded in ``part["errors"]``; an interrupt (also one
+    that compiled code turned into an error) raises KeyboardInterrupt."""
+    stage = f"{kind} {blade}"
+    t0 = time.perf_counter()
+    try:
+        _run_stage(kind, blade, task, part)
+    except KeyboardInterrupt:
+        part["timings_s"][stage] = time.perf_counter() - t0
+        raise
+    except Exception as exc:  # noqa: BLE001 - report and continue with the next stage
+        part["timings_s"][stage] = time.perf_counter() - t0
+        if _interrupts.interrupted():  # a SIGINT that compiled code turned into an error
+            raise KeyboardInterrupt from exc
+        log.error("demo stage %s failed:\n%s", stage, traceback.format_exc())
+        part["errors"][stage] = f"{type(exc).__name__}: {exc}"
+        return
+    part["timings_s"][stage] = time.perf_counter() - t0
+    _interrupts.raise_if_interrupted()  # a SIGINT that compiled code swallowed
+
+
+def run_stages(task: DemoTask) -> dict:
+    """Run the stages of ``task`` in this process: writes their files, returns their summary
+    parts.
+
+    Parameters
+    ----------
+    task : DemoTask
+        What to run.
+
+    Returns
+    -------
+    dict
+        ``spectra`` and ``flutter`` (blade -> entry), ``sweep_timings_s`` (blade -> method ->
+        s), ``errors`` (stage -> message), ``timings_s`` (stage -> s) and ``files`` (paths
+        written).
+
+    Raises
+    ------
+    KeyboardInterrupt
+        On an interrupt (never reported as a failed stage).
+    """
+    part = _empty_part()
+    with _interrupts.recording():
+        for kind, blade in task.stages:
+            _guarded_stage(kind, blade, task, part)
+    return part
+
+
+def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_METHODS,
+             executor=None) -> DemoResult:
     """Run the reference case end to end and write the results to ``out_dir``.
 
     Parameters
@@ -126,6 +262,12 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
         Progress bars and stage messages on stderr.
     methods : sequence of str
         Sweep methods.
+    executor : None, 'auto', str or concurrent.futures.Executor
+        Where the stages run (:mod:`whirlrom.parallel`). ``None`` (default): in this process,
+        stage after stage (spectra rigid, spectra flap, sweep rigid, sweep flap); ``'auto'``
+        (what ``whirlrom demo`` uses): two worker processes when the machine has at least two
+        cores (the flap sweep in one, the other three stages in the other), else in this
+        process; or any executor for those two tasks. The results are the same either way.
 
     Returns
     -------
@@ -137,16 +279,11 @@ def run_demo(out_dir, quick: bool = False, progress: bool = True, methods=DEMO_M
         After writing the summary of an interrupted run (``complete`` false).
     """
     with _interrupts.recording():  # a SIGINT swallowed by compiled code still stops the demo
-        return _run_demo(out_dir, quick, progress, methods)
+        return _run_demo(out_dir, quick, progress, tuple(methods), executor)
 
 
-def _run_demo(out_dir, quick, progress, methods) -> DemoResult:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from tqdm.auto import tqdm
-
-    from .figures import spectra_comparison, sweep_comparison
+def _run_demo(out_dir, quick, progress, methods, executor) -> DemoResult:
+    from ..parallel import TaskFailure, is_serial, run_tasks
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -157,8 +294,6 @@ def _run_demo(out_dir, quick, progress, methods) -> DemoResult:
     timings: dict[str, float] = {}
     summary["timings_s"] = timings
     t_start = time.perf_counter()
-    stages = [("spectra", b) for b in ("rigid", "flap")] + [("sweep", b) for b in ("rigid", "flap")]
-    bar = tqdm(stages, desc="whirlrom demo", unit="stage", disable=not progress)
 
     def write_summary():
         timings["total"] = time.perf_counter() - t_start
@@ -168,74 +303,60 @@ def _run_demo(out_dir, quick, progress, methods) -> DemoResult:
             tmp.write_text(text)
             tmp.replace(out / name)
 
-    write_summary()  # a run that is killed leaves "complete": false
+    def merge(part):
+        for key in ("spectra", "flutter", "sweep_timings_s"):
+            for blade, entry in part[key].items():
+                summary.setdefault(key, {})[blade] = entry
+        summary["errors"].update(part["errors"])
+        timings.update(part["timings_s"])
+        res.files.extend(Path(f) for f in part["files"])
 
-    for kind, blade in bar:
-        bar.set_postfix_str(f"{kind} {blade}")
-        t0 = time.perf_counter()
-        try:
-            if kind == "spectra":
-                sc = spectra_comparison(
-                    blade, n_harmonic=0 if quick or blade == "rigid" else 8, houbolt_reed=blade == "rigid"
-                )
-                entry = {"errors_vs_exact": sc.errors, "timings_s": sc.timings}
-                for name in ("pulse", "harmonic"):
-                    if name in sc.spectra:
-                        path = out / f"spectra_{blade}_{name}.h5"
-                        sc.spectra[name].save(path)
-                        res.files.append(path)
-                if sc.rom is not None:
-                    path = out / f"rom_{blade}.h5"
-                    sc.rom.save(path)
-                    res.files.append(path)
-                    entry["rom_states"] = sc.rom.n_states
-                fig_path = out / f"spectra_{blade}.png"
-                _save_figure(sc.figure, fig_path)
-                res.files.append(fig_path)
-                summary["spectra"][blade] = entry
-            else:
-                cmp_ = sweep_comparison(blade, methods, n_speeds=6 if quick else 12, progress=progress)
-                flut = {}
-                for m in methods:
-                    if m in cmp_.sweeps:
-                        sw = cmp_.sweeps[m]
-                        flut[m] = _flutter_entry(sw)
-                        path = out / f"sweep_{blade}_{m}.h5"
-                        sw.save(path)
-                        res.files.append(path)
-                    else:
-                        flut[m] = {"error": cmp_.errors.get(m, "not run")}
-                summary["flutter"][blade] = flut
-                summary.setdefault("sweep_timings_s", {})[blade] = cmp_.timings
-                if cmp_.figure is not None:
-                    fig_path = out / f"sweep_{blade}.png"
-                    _save_figure(cmp_.figure, fig_path)
-                    res.files.append(fig_path)
-        except KeyboardInterrupt:
-            _stop(summary, f"{kind} {blade}", timings, t0, write_summary, bar)
-            raise
-        except Exception as exc:  # noqa: BLE001 - report and continue with the next stage
-            if _interrupts.interrupted():  # a SIGINT that compiled code turned into an error
-                _stop(summary, f"{kind} {blade}", timings, t0, write_summary, bar)
-                raise KeyboardInterrupt from exc
-            log.error("demo stage %s %s failed:\n%s", kind, blade, traceback.format_exc())
-            summary["errors"][f"{kind} {blade}"] = f"{type(exc).__name__}: {exc}"
-        timings[f"{kind} {blade}"] = time.perf_counter() - t0
+    def stop(stage):
+        summary["interrupted"] = True
+        summary["interrupted_stage"] = stage
         write_summary()
-        if _interrupts.interrupted():  # a SIGINT that compiled code swallowed
-            _stop(summary, f"{kind} {blade}", timings, t0, write_summary, bar)
-            raise KeyboardInterrupt
-    bar.close()
+
+    if executor == "auto":
+        executor = "processes" if (os.cpu_count() or 1) >= 2 else None
+    serial = is_serial(executor)
+    summary["_executor"] = "this process" if serial else "two worker processes"
+    write_summary()  # a run that is killed leaves "complete": false
+    if serial:
+        from tqdm.auto import tqdm
+
+        task = DemoTask(_STAGES, str(out), bool(quick), methods, progress)
+        bar = tqdm(_STAGES, desc="whirlrom demo", unit="stage", disable=not progress)
+        for kind, blade in bar:
+            bar.set_postfix_str(f"{kind} {blade}")
+            part = _empty_part()
+            try:
+                _guarded_stage(kind, blade, task, part)
+            except KeyboardInterrupt:
+                bar.close()
+                merge(part)
+                stop(f"{kind} {blade}")
+                raise
+            merge(part)
+            write_summary()
+        bar.close()
+    else:
+        tasks = [DemoTask(stages, str(out), bool(quick), methods, False) for stages in _WORKER_PLAN]
+        try:
+            parts = run_tasks(run_stages, tasks, executor, progress=progress, desc="whirlrom demo",
+                              max_workers=len(tasks))
+        except KeyboardInterrupt:
+            stop("the stages in the worker processes")
+            raise
+        for task, part in zip(tasks, parts, strict=True):
+            if isinstance(part, TaskFailure):
+                summary["errors"][", ".join(f"{k} {b}" for k, b in task.stages)] = part.error
+            else:
+                merge(part)
+        # the serial run's order (spectra, flutter: rigid before flap)
+        for key in ("spectra", "flutter", "sweep_timings_s"):
+            if key in summary:
+                summary[key] = {b: summary[key][b] for b in ("rigid", "flap") if b in summary[key]}
     summary["complete"] = True
     write_summary()
     res.files += [out / "summary.json", out / "summary.txt"]
     return res
-
-
-def _stop(summary, stage, timings, t0, write_summary, bar) -> None:
-    """Record an interrupt in the summary and write it (the caller re-raises)."""
-    summary["interrupted"] = True
-    summary["interrupted_stage"] = stage
-    timings[stage] = time.perf_counter() - t0
-    bar.close()
-    write_summary()
