@@ -12,7 +12,7 @@ Each optimum is verified by a dense sweep of the exact linearisation; the isotro
 a one-dimensional bisection on the stiffness with the exact linearisation (an independent path:
 no ROM, no optimiser, no design-package code). Writes ``DIR/optimum.json``.
 
-Run: python studies/optimize_pylon.py [--out DIR] [--n-speeds 16] [--n-verify 61]
+Run: python studies/optimize_pylon.py [--out DIR] [--n-speeds 16] [--n-verify 61] [--n-starts 4]
 """
 
 from __future__ import annotations
@@ -81,6 +81,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--out", default="optimize-pylon", help="output folder (default optimize-pylon)")
     ap.add_argument("--n-speeds", type=int, default=16, help="constraint speed grid (default 16)")
     ap.add_argument("--n-verify", type=int, default=61, help="speeds of the verification sweeps (default 61)")
+    ap.add_argument("--n-starts", type=int, default=4,
+                    help="solver starts of the anisotropic problem (default 4: its feasible set has two "
+                         "lobes)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -100,7 +103,10 @@ def main(argv=None) -> dict:
         n_verify=args.n_verify,
     )
     iso = optimize_margins(case, {"stiffness_pitch": bounds, "stiffness_yaw": "stiffness_pitch"}, **common)
-    ani = optimize_margins(case, {"stiffness_pitch": bounds, "stiffness_yaw": bounds}, **common)
+    # the anisotropic feasible set has a soft-pitch and a soft-yaw lobe, and the local solver can
+    # stop at the divergence wall from a single start: several starts from the seeded screen
+    ani = optimize_margins(case, {"stiffness_pitch": bounds, "stiffness_yaw": bounds}, n_starts=args.n_starts,
+                           **common)
     inertia = reference.PYLON_INERTIA
     target = margin * nominal
     min_speed = case.rotor_speeds[0]

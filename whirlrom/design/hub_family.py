@@ -11,7 +11,8 @@ at ``Omega_0`` then gives the model at ``Omega`` as
 
     A -> r A,   B0, B1, B2 -> r^3 B0, r^2 B1, r B2,   C -> C,   D0, D1, D2 -> r^2 D0, r D1, D2,
 
-(one realisation of ``r^2 H(s / r)``), and its rotor-speed derivative at ``r = 1`` is
+(one realisation of ``r^2 H(s / r)``; :func:`whirlrom.rational.scale_to_speed`, the package's
+one implementation of the law, does the scaling here), and its rotor-speed derivative at ``r = 1`` is
 ``dA = A / Omega``, ``dB = (3 B0, 2 B1, B2) / Omega``, ``dD = (2 D0, D1, 0) / Omega``.
 
 A :class:`HubFamily` hands out the hub model at any rotor speed of the line and, where it is
@@ -30,6 +31,7 @@ import numpy as np
 
 from .. import _validation as v
 from ..hub_model import HubStateSpace
+from ..propeller import OperatingPoint
 
 __all__ = [
     "HubDerivative",
@@ -71,12 +73,33 @@ class HubDerivative:
             object.__setattr__(self, name, v.frozen_array(getattr(self, name)))
 
 
-def scale_hub(hub: HubStateSpace, ratio: float) -> HubStateSpace:
-    """The similarity-scaled model ``r^2 H(s / r)`` of ``hub`` (module notes).
+@dataclass(frozen=True, eq=False)
+class _ReferencedHub(HubStateSpace):
+    """A hub state space with the operating point it belongs to: what
+    :func:`whirlrom.rational.scale_to_speed` reads the reference rotor speed from."""
+
+    operating_point: OperatingPoint | None = None
+
+
+def _referenced(hub, rotor_speed: float) -> _ReferencedHub:
+    """``hub``'s state space referenced to ``rotor_speed`` (rad/s; the airspeed does not enter
+    the scaling of a state space)."""
+    from ..coupling.coupled_system import resolve_hub_model
+
+    hs = resolve_hub_model(hub)
+    return _ReferencedHub(
+        hs.A, hs.B, hs.C, hs.D, inputs=hs.inputs, outputs=hs.outputs, states=hs.states,
+        mode_namer=hs.mode_namer, operating_point=OperatingPoint(airspeed=0.0, rotor_speed=rotor_speed),
+    )
+
+
+def scale_hub(hub, ratio: float) -> HubStateSpace:
+    """The similarity-scaled model ``r^2 H(s / r)`` of ``hub`` (module notes), by
+    :func:`whirlrom.rational.scale_to_speed`, the package's one implementation of the law.
 
     Parameters
     ----------
-    hub : HubStateSpace
+    hub : HubStateSpace or object with ``hub_state_space()``
         Hub model at the reference speed ``Omega_0``.
     ratio : float
         ``r = Omega / Omega_0`` (> 0).
@@ -86,19 +109,11 @@ def scale_hub(hub: HubStateSpace, ratio: float) -> HubStateSpace:
     HubStateSpace
         Same labels, states and mode namer.
     """
+    from ..rational import scale_to_speed
+
     r = v.real_scalar("ratio", ratio, low=0.0, low_open=True)
-    B = np.asarray(hub.B) * np.array([r**3, r**2, r])[:, None, None]
-    D = np.asarray(hub.D) * np.array([r**2, r, 1.0])[:, None, None]
-    return HubStateSpace(
-        r * np.asarray(hub.A),
-        B,
-        np.asarray(hub.C),
-        D,
-        inputs=hub.inputs,
-        outputs=hub.outputs,
-        states=hub.states,
-        mode_namer=hub.mode_namer,
-    )
+    # referenced to 1 rad/s, the target speed is the ratio
+    return scale_to_speed(_referenced(hub, 1.0), r)
 
 
 def similarity_derivative(hub: HubStateSpace, rotor_speed: float) -> HubDerivative:
@@ -188,6 +203,7 @@ class ScaledHub(HubFamily):
 
         self.hub = resolve_hub_model(hub)
         self.rotor_speed = v.real_scalar("rotor_speed", rotor_speed, low=0.0, low_open=True)
+        self._reference = _referenced(hub, self.rotor_speed)
         self._cache: dict[float, HubStateSpace] = {}
 
     def at(self, rotor_speed: float) -> HubStateSpace:
@@ -200,9 +216,9 @@ class ScaledHub(HubFamily):
         """
         om = v.real_scalar("rotor_speed", rotor_speed, low=0.0, low_open=True)
         if om not in self._cache:
-            self._cache[om] = (
-                self.hub if om == self.rotor_speed else scale_hub(self.hub, om / self.rotor_speed)
-            )
+            from ..rational import scale_to_speed
+
+            self._cache[om] = self.hub if om == self.rotor_speed else scale_to_speed(self._reference, om)
         return self._cache[om]
 
     def speed_derivative(self, rotor_speed: float) -> HubDerivative:
