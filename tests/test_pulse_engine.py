@@ -204,6 +204,33 @@ def test_compile_cache_on_disk_is_found_by_a_new_process(tmp_path):
     assert np.array_equal(first, second)
 
 
+def test_unfinished_builds_stop_with_their_process(tmp_path):
+    """A process that exits while its model is still compiling stops the build: no compiler
+    process outlives it (it would write into a directory being removed) and Python reports
+    no subprocess left running."""
+    if comp.compiler() is None:
+        pytest.skip("no C compiler (gcc) on this machine")
+    script = textwrap.dedent(
+        """
+        from whirlrom import reference as ref
+        from whirlrom.identification.identify import identify
+        from whirlrom.model import PropellerModel
+        from whirlrom.model import compiled
+        identify(PropellerModel(ref.propeller("flap")), ref.operating_point(), dofs=("theta",),
+                 mirror=False)
+        print(sorted({e.status for e in compiled._registry.values()}))
+        """
+    )
+    env = {**os.environ, "WHIRLROM_COMPILE": "1", "TMPDIR": str(tmp_path)}
+    env.pop("WHIRLROM_CACHE", None)
+    out = subprocess.run([sys.executable, "-W", "always::ResourceWarning", "-c", script], env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert "ResourceWarning" not in out.stderr, out.stderr
+    running = subprocess.run(["pgrep", "-f", str(tmp_path)], capture_output=True, text=True)
+    assert running.stdout.strip() == "", running.stdout
+
+
 # ---- the transform -----------------------------------------------------------------------------
 @pytest.mark.parametrize("a", [0.0, 3.0])
 def test_fft_transform_equals_the_direct_sum(a, monkeypatch):

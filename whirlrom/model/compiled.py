@@ -28,11 +28,13 @@ processes started by :mod:`whirlrom.parallel` also look into their parent's dire
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import json
 import logging
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -75,6 +77,41 @@ def _reset_after_fork() -> None:
     if _state["pid"] != os.getpid():
         _registry.clear()
         _state.update(pid=os.getpid())
+
+
+def _stop_builds_at_exit() -> None:
+    """Stop this process's unfinished background builds when the interpreter exits: their
+    results would go unused (the next process builds or finds its own), and a build left
+    running outlives its parent and writes into a directory that is being removed."""
+    if _state["pid"] != os.getpid():
+        return
+    for entry in list(_registry.values()):
+        proc = getattr(entry, "_proc", None)
+        if proc is None or proc.poll() is not None:
+            continue
+        for sig, wait in ((signal.SIGTERM, 5.0), (getattr(signal, "SIGKILL", signal.SIGTERM), None)):
+            try:
+                if hasattr(os, "killpg"):
+                    os.killpg(proc.pid, sig)
+                else:  # no process groups (Windows): the build script alone
+                    proc.terminate()
+            except (ProcessLookupError, PermissionError):
+                break
+            try:
+                proc.wait(wait)
+                break
+            except subprocess.TimeoutExpired:
+                continue
+        entry._proc = None
+        shutil.rmtree(entry._work, ignore_errors=True)
+
+
+def _register_exit_hook() -> None:
+    # registered after the first build directory exists: atexit runs last-in first-out, so the
+    # builds stop before the process's temporary compile directory is removed
+    if not _state.get("exit_hook"):
+        atexit.register(_stop_builds_at_exit)
+        _state["exit_hook"] = True
 
 
 def compiler() -> str | None:
@@ -187,8 +224,11 @@ class CompiledFunctions:
         self._work = work
         self._dest = dest
         with open(self._log_path, "w") as logf:
+            # a session of its own: the build and its compiler processes stop as one group
             self._proc = subprocess.Popen([sys.executable, str(_BUILD_SCRIPT), spec_path], stdout=logf,
-                                          stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+                                          stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                          start_new_session=True)
+        _register_exit_hook()
         self.status = "compiling"
         log.info("compiling %s in the background (%s)", self.label, dest.name)
 
