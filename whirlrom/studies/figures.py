@@ -247,10 +247,17 @@ def sweep_comparison(
         Overrides the reference case.
     """
     from ..plotting import plot_sweep
+    from .methods import get_method, registered_methods
     from .sweep import SweepContext, flutter_sweep
 
     case = case if case is not None else ref.case(blade, n_speeds=n_speeds)
     ctx = SweepContext(case)
+    if any(m in registered_methods() and get_method(m).uses_spectra for m in methods):
+        # start the background build of the compiled simulation code now: the methods on the
+        # model alone (exact, Floquet) run meanwhile, and the identifications do not start on
+        # CasADi's virtual machine (several times slower). Measured, the flap sweep in a fresh
+        # process: rom method 20.9 -> 8.0 s, the whole stage 40.6 -> 28.9 s (loaded machine)
+        ctx.model.compiled_code()
     sweeps, errors, timings = {}, {}, {}
     for method in methods:
         t0 = time.perf_counter()
