@@ -113,7 +113,7 @@ def vanishes_by_symmetry(load: str, dof: str) -> bool:
     return (load in COLLECTIVE_LOADS) != (dof in COLLECTIVE_DOFS)
 
 
-def entry_scales(H: np.ndarray, inputs) -> np.ndarray:
+def entry_scales(H: np.ndarray, inputs, floor: float = 0.0) -> np.ndarray:
     """Per-entry normalisation of spectrum errors, shape (6, n_in).
 
     An entry is judged against its own largest magnitude over the band (the accuracy measure
@@ -127,6 +127,10 @@ def entry_scales(H: np.ndarray, inputs) -> np.ndarray:
         Spectra with rows ``HUB_LOADS``.
     inputs : sequence of str
         Column DOF labels.
+    floor : float
+        No scale below ``floor`` times that same-kind column reference (0: none). A check
+        whose absolute noise does not shrink with the entry (round-off of subtracted trim
+        loads) sets it, so that a negligible entry is not read as a large relative error.
 
     Returns
     -------
@@ -142,4 +146,6 @@ def entry_scales(H: np.ndarray, inputs) -> np.ndarray:
             for i in g:
                 if vanishes_by_symmetry(HUB_LOADS[i], dof):
                     scale[i, j] = top
+                else:
+                    scale[i, j] = max(scale[i, j], floor * top)
     return np.where(scale > 0, scale, 1.0)

@@ -49,8 +49,8 @@ log = logging.getLogger(__name__)
 _FALLBACK_SETTLE_TIME = 2.0  # s, when no decay rate is known
 _MIN_SETTLE_TIME = 0.05  # s, models without states
 _STATIC_SAMPLES = 16
-# Entries below this fraction of their column's largest entry are judged for settling against
-# that level: their content is the round-off of subtracting the trim loads (eps |F_trim| / A),
+# Entries below this fraction of their column's largest same-kind entry are judged for settling
+# against that level: their content is the round-off of subtracting the trim loads (eps |F_trim| / A),
 # which no settling time removes, while a transient shows in the column's large entries.
 _NEGLIGIBLE_ENTRY = 1e-3
 
@@ -189,7 +189,7 @@ class HarmonicColumns(v.FrozenPickle):
     settle_error : mapping of str -> ndarray, shape (n_freq,)
         Difference of the first-half and last-half amplitudes, worst entry, relative to the
         entry's largest magnitude over the frequencies (see ``entry_scales``), or to a
-        thousandth of the column's largest entry where the entry is smaller (its content is
+        thousandth of the column's largest same-kind entry where the entry is smaller (its content is
         the round-off of the trim-load subtraction); NaN where ``n_periods < 2``.
     settle_time : float
         Discarded transient, s.
@@ -322,8 +322,7 @@ def harmonic_columns(model, op, harmonic: Harmonic, dofs, omega, *, decay_rate: 
             n_sim += 1
         cols[dof] = col
         # the spread of each entry over its scale in the band (vanishing entries: their column)
-        scale = entry_scales(col[:, :, None], (dof,))[:, 0]
-        scale = np.maximum(scale, _NEGLIGIBLE_ENTRY * np.abs(col).max())
+        scale = entry_scales(col[:, :, None], (dof,), floor=_NEGLIGIBLE_ENTRY)[:, 0]
         sp = np.max(spread / scale[None, :], axis=1)
         spreads[dof] = sp
         bad = sp > harmonic.periodicity_tol
