@@ -13,6 +13,8 @@ import os
 import sys
 from pathlib import Path
 
+from ..io import check_writable
+
 __all__ = ["UsageError", "OutputSet", "check_output", "check_output_dir", "figure_formats", "save_figure",
            "progress_wanted", "note"]
 
@@ -68,14 +70,13 @@ def check_output(path, option: str, suffixes: tuple[str, ...] | None = None) -> 
         raise UsageError(f"{option}: {str(p)!r} must end in {' or '.join(suffixes)} (got "
                          f"{p.suffix or 'no extension'!r})")
     parent = p.parent if str(p.parent) else Path(".")
-    if not parent.exists():
-        raise UsageError(f"{option}: the directory {str(parent)!r} of {str(p)!r} does not exist")
-    if not parent.is_dir():
+    if parent.exists() and not parent.is_dir():
         raise UsageError(f"{option}: {str(parent)!r} is not a directory")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise UsageError(f"{option}: the directory {str(parent)!r} is not writable")
-    if p.exists() and not os.access(p, os.W_OK) and not os.access(parent, os.W_OK):
-        raise UsageError(f"{option}: {str(p)!r} exists and cannot be replaced")
+    try:
+        # the file checks of every whirlrom writer (directory, permissions, name length)
+        check_writable(p)
+    except OSError as exc:
+        raise UsageError(f"{option}: {exc.strerror}") from None
     return p
 
 
