@@ -671,7 +671,7 @@ def build_cases():
         ],
         negative=["f_max_hz", "exponential_window", "max_duration", "duration"],
         zero=["f_max_hz", "max_duration"],
-        none_ok=["width", "duration", "time_step"],
+        none_ok=["width", "duration", "samples_per_period", "time_step"],
     )
     case("range", "Pulse(band_ratio=1.5)", lambda: pulse(band_ratio=1.5), "band_ratio")
     case("range", "Pulse(rtol=0.1)", lambda: pulse(rtol=0.1), "rtol")

@@ -226,7 +226,8 @@ def test_rom_route_on_the_parametric_model_finds_the_exact_flutter_point(blade):
         sweep = flutter_sweep(case, "rom", context=ctx)
     p = sweep.onset
     assert p.mode == exact.mode == "backward whirl"
-    # target 1e-3; observed 1.2e-5 (rigid, similarity) and 2.2e-5 (flap, 6 nodes)
+    # target 1e-3; observed 1.2e-5 (rigid, similarity) and 3.7e-5 (flap, 5 nodes; frequency
+    # 1.1e-5), the confirming ROM's own accuracy
     assert p.rotor_speed == pytest.approx(exact.rotor_speed, rel=1e-4)
     assert p.frequency_hz == pytest.approx(exact.frequency_hz, rel=5e-5)
     assert np.isfinite(p.model_error) and np.isfinite(p.confirmation_shift)
@@ -235,5 +236,5 @@ def test_rom_route_on_the_parametric_model_finds_the_exact_flutter_point(blade):
         assert isinstance(ctx.parametric_model, SimilarityROM) and p.model_error == 0.0
     else:
         assert isinstance(ctx.parametric_model, InterpolatedROM)
-        # one node more than the initial six: the confirming identification
-        assert len(ctx.parametric_model.nodes) <= 8
+        # one node more than the initial five: the confirming identification
+        assert len(ctx.parametric_model.nodes) == 6

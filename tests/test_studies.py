@@ -118,14 +118,15 @@ def test_sweep_flap_script(tmp_path):
 # Cross-method agreement of the quick demo's flutter points with its exact method (rotor speed,
 # frequency), a few times the observed differences. The acceptance limits (0.1 % rom and
 # floquet, 1 % pk and g) are the ceilings. floquet: both root-found to rtol 1e-8 (observed
-# 5.9e-14 and 1.8e-14, the same iterates); pk, g, cfrf: root-found to rtol 1e-6, which bounds
-# the rigid case (observed 8.9e-8); rom: the fit error (rigid 3.2e-5, flap 2.2e-4); flap pk,
-# g, cfrf: the identified flap spectra (observed 1.1e-5 and 2.8e-6).
+# 1.7e-15 and 7.4e-14, the same iterates); pk, g, cfrf: root-found to rtol 1e-6, which bounds
+# the rigid case (observed 6.5e-8); rom: the confirming ROM's fit error (rigid 1.15e-5 and
+# 1.9e-6, flap 3.85e-5 and 1.14e-5); flap pk, g, cfrf: the identified flap spectra (observed
+# up to 1.8e-6 and 6.7e-7).
 DEMO_AGREEMENT = {
-    "rigid": {"floquet": (2e-8, 2e-8), "rom": (1e-4, 3e-5), "pk": (2e-6, 5e-7), "g": (2e-6, 5e-7),
+    "rigid": {"floquet": (2e-8, 2e-8), "rom": (5e-5, 1e-5), "pk": (2e-6, 5e-7), "g": (2e-6, 5e-7),
               "cfrf": (2e-6, 5e-7)},
-    "flap": {"floquet": (2e-8, 2e-8), "rom": (1e-3, 3e-4), "pk": (5e-5, 1.5e-5), "g": (5e-5, 1.5e-5),
-             "cfrf": (5e-5, 1.5e-5)},
+    "flap": {"floquet": (2e-8, 2e-8), "rom": (1.5e-4, 5e-5), "pk": (1e-5, 3e-6), "g": (1e-5, 3e-6),
+             "cfrf": (1e-5, 3e-6)},
 }
 
 
@@ -190,8 +191,8 @@ def test_demo_quick(tmp_path):
             assert methods[m]["mode"] == "backward whirl"
         for key in ("rotor_speed_rad_s", "airspeed_m_s", "frequency_hz", "mode"):
             assert key in exact
-    # identification and ROM against the exact spectra: observed pulse 2.2e-6 (rigid) and
-    # 9.4e-7 (flap), ROM 1.9e-5 and 3.4e-5 (acceptance 1e-3)
+    # identification and ROM against the exact spectra: observed pulse 1.4e-6 (rigid) and
+    # 9.3e-7 (flap), ROM 1.8e-5 and 3.4e-5 (acceptance 1e-3)
     errors = {b: summary["spectra"][b]["errors_vs_exact"] for b in ("rigid", "flap")}
     assert errors["rigid"]["pulse"] < 5e-6 and errors["flap"]["pulse"] < 5e-6
     assert errors["rigid"]["rom"] < 1e-4 and errors["flap"]["rom"] < 1e-4

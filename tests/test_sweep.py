@@ -312,8 +312,9 @@ def test_flap_modes_found_by_cfrf_and_rom(axial):
     freqs = dict(zip(exact.labels, exact.frequency_hz, strict=False))
     assert {"regressive flap", "progressive flap", "collective flap"} <= set(freqs)
     # observed on the cyclic flap modes: cfrf (pole fit of the coupled FRF) up to 3.4e-5
-    # (progressive flap, axial structure), rom up to 1.7e-7 (regressive flap, axial structure)
-    tolerance = {"cfrf": 1e-4, "rom": 1e-6}
+    # (progressive flap, axial structure), rom up to 1.6e-6 (regressive flap; the parametric
+    # model's five nodes: with six it was 1.7e-7)
+    tolerance = {"cfrf": 1e-4, "rom": 5e-6}
     # collective flap (axial structure): observed 1.8e-5 (cfrf) and 8.0e-8 (rom); cfrf's pole fit
     # run on the exact spectra is itself 2.5e-5 off, so 1e-4 (4x the method's own error) as for
     # the cyclic modes

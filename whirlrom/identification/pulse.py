@@ -44,19 +44,10 @@ propellers (rigid, rigid with mass, flap; 0 and 5 deg; 0.25 to 1.2 times the nom
 
 Record length
 -------------
-Automatic by default. The first guess comes from the exact linearisation (used for this and
-for the stability check, never for the spectra): its pulse response, integrated exactly in
-modal coordinates (:func:`linear_record_length`), gives the time at which (1) the tail (the
-last 10 % of the record) is below ``decay_tol`` of the peak in every load channel that
-responds at linear order and (2) the part of every entry's transform cut off at the end of
-the record, bounded mode by mode and divided by the pulse spectrum and the entry's scale,
-is below ``leakage_tol``; the longer wins. Without a linearisation the guess is
-``pulse_end + 1.1 ln(1 / decay_tol) / sigma`` with ``sigma`` the slowest decay rate of the
-windowed response (``pulse_end + 0.5 s`` without one). The simulated record then decides: its
-tail must pass (1); otherwise the integration is continued from the last state in chunks
-sized from the decay rate measured between the last two tail windows, up to
-``max_duration``. A record that still has not decayed is reported (``IdentificationWarning``:
-leakage), as is a user-given ``duration`` that is too short.
+Automatic by default (``docs/identification.md#record-length``): a first guess from the exact
+linearisation's pulse response (:func:`linear_record_length`: tail below ``decay_tol`` and
+cut-off transform below ``leakage_tol``), then extended in chunks from the simulated tail up to
+``max_duration``; a record that has not decayed is reported (``IdentificationWarning``).
 
 Exponential window
 ------------------
@@ -120,12 +111,17 @@ __all__ = [
     "Pulse", "PulseColumns", "PulseRecord", "pulse_columns", "pulse_record", "laplace_samples",
     "check_band", "entry_scales", "vanishes_by_symmetry", "resolve_amplitude",
     "DEFAULT_ROTATION_AMPLITUDE", "DEFAULT_TRANSLATION_AMPLITUDE", "PULSE_SHAPES",
+    "DEFAULT_SAMPLES_PER_PERIOD",
     "DEFAULT_BAND_HZ", "DEFAULT_N_FREQUENCIES", "band_grid", "linear_record_length",
 ]
 
 log = logging.getLogger(__name__)
 
 PULSE_SHAPES = ("gaussian", "one-minus-cosine")
+
+DEFAULT_SAMPLES_PER_PERIOD = {"gaussian": 8.0, "one-minus-cosine": 20.0}
+"""Default output samples per period at ``f_max`` per unwindowed pulse shape (windowed: 20);
+``docs/identification.md#pulse-identification`` gives the aliasing argument and the measurements."""
 
 DEFAULT_ROTATION_AMPLITUDE = 1e-6
 """Default pulse amplitude of hub rotations (phi, theta, psi) and of the cyclic pitch
@@ -263,9 +259,12 @@ class Pulse:
         Run +A and -A and keep half the difference (default True): the even-order
         nonlinearity cancels, which lowers the identification error from ~1e-4..1e-3 to
         ~1e-6..1e-5 on the reference case for twice the simulations.
-    samples_per_period : float
-        Output samples per period at ``f_max`` (> 2, default 20); sets the time step
-        ``dt = 1 / (samples_per_period f_max)`` unless ``time_step`` is given.
+    samples_per_period : float, optional
+        Output samples per period at ``f_max`` (> 2); sets the time step
+        ``dt = 1 / (samples_per_period f_max)`` unless ``time_step`` is given. Default
+        (``None``): 8 for the Gaussian (its spectrum beyond the Nyquist frequency ``4 f_max``
+        is below ``r^16`` of its peak) and 20 for the one-minus-cosine (``f^-3`` only) and for
+        windowed pulses (``DEFAULT_SAMPLES_PER_PERIOD``).
     time_step : float, optional
         Output time step, s; must give a Nyquist frequency above ``f_max_hz``.
     rtol : float
@@ -307,7 +306,7 @@ class Pulse:
     duration: float | None = None
     exponential_window: float = 0.0
     symmetric: bool = True
-    samples_per_period: float = 20.0
+    samples_per_period: float | None = None
     time_step: float | None = None
     rtol: float = 3e-8
     atol_factor: float = 1e-10
@@ -332,6 +331,10 @@ class Pulse:
         if not isinstance(self.symmetric, bool | np.bool_):
             raise TypeError(f"symmetric must be a bool, got {self.symmetric!r}")
         set_(self, "symmetric", bool(self.symmetric))
+        if self.samples_per_period is None:
+            # window_error's bounds are calibrated at 20 samples (docs/identification.md)
+            spp = 20.0 if self.exponential_window > 0 else DEFAULT_SAMPLES_PER_PERIOD[self.shape]
+            set_(self, "samples_per_period", spp)
         set_(self, "samples_per_period",
              v.real_scalar("samples_per_period", self.samples_per_period, low=0.0, low_open=True))
         if self.time_step is not None:

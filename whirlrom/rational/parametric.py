@@ -54,6 +54,7 @@ from ..propeller import OperatingPoint
 from ..transfer_matrix import TransferMatrix
 from ..warnings import FitWarning, WhirlromWarning
 from .propeller_rom import PropellerROM
+from .thinning import sample_stride, thinned_fit
 
 __all__ = [
     "scale_to_speed",
@@ -345,12 +346,14 @@ def _degrees(n: int) -> tuple[int, int]:
     return min(2, n - 1 - dq), dq
 
 
-def _rational_in_kappa(kn: np.ndarray, Y: np.ndarray, kq: float) -> np.ndarray:
+def _rational_in_kappa(kn: np.ndarray, Y: np.ndarray, kq: float, degrees=None) -> np.ndarray:
     """Interpolate ``Y[node, freq, entry]`` in ``kappa`` at ``kq``: per frequency a rational
     function with a denominator common to the significant entries (least squares when there
-    are more nodes than the degrees need)."""
+    are more nodes than the degrees need; ``degrees`` (numerator, denominator) overrides
+    :func:`_degrees`: (2, 2) from four nodes leaves one equation per entry for the common
+    denominator's two coefficients)."""
     n, nf, ne = Y.shape
-    dn, dq = _degrees(n)
+    dn, dq = _degrees(n) if degrees is None else degrees
     if n == 1:
         return Y[0].copy()
     scale = np.abs(Y).max(axis=(0, 1))
@@ -489,7 +492,7 @@ class InterpolatedROM:
         dist = np.abs(np.log(self.speeds[ok] / rotor_speed))
         return ok[np.argsort(dist, kind="stable")[:n_max]]
 
-    def _interpolate(self, s: np.ndarray, rotor_speed: float, idx: np.ndarray) -> np.ndarray:
+    def _interpolate(self, s: np.ndarray, rotor_speed: float, idx: np.ndarray, degrees=None) -> np.ndarray:
         om = rotor_speed
         idx = np.sort(np.asarray(idx, int))
         p, m = len(self.outputs), len(self.inputs)
@@ -501,7 +504,7 @@ class InterpolatedROM:
         kq = float(spring_parameter(om, self.reference_speed))
         out = np.empty((s.size, p * m), complex)
         for cols in self._groups:
-            out[:, cols] = _rational_in_kappa(kn, Y[:, :, cols], kq)
+            out[:, cols] = _rational_in_kappa(kn, Y[:, :, cols], kq, degrees)
         return out.reshape(s.size, p, m) * om**2
 
     def transfer_s(self, s, rotor_speed: float) -> np.ndarray:
@@ -571,10 +574,12 @@ class InterpolatedROM:
         """Estimated worst-entry relative error of the interpolated spectra over ``omega``.
 
         The difference between two interpolants of the full degree (2, 2): from the five
-        nearest usable nodes and from the six nearest without the fifth, per entry over the
-        entry's largest magnitude on the grid (the accuracy measure of
+        nearest usable nodes and from the six nearest without the fifth (with exactly five
+        usable nodes: from the four nearest, whose common denominator rests on one equation
+        per entry, so that the estimate leans to the safe side), per entry over the entry's
+        largest magnitude on the grid (the accuracy measure of
         ``docs/verification.md#accuracy-measure``). At a node it is 0 (the interpolants pass
-        through the node); with fewer than six usable nodes it is inf.
+        through the node); with fewer than five usable nodes it is inf.
 
         Parameters
         ----------
@@ -588,13 +593,16 @@ class InterpolatedROM:
         if np.any(np.isclose(self.speeds, om, rtol=1e-12, atol=0.0)):
             return 0.0
         idx = self._usable(om)
-        if idx.size <= _MAX_NODES_USED:
+        if idx.size < _MAX_NODES_USED:
             return math.inf  # no second interpolant of full degree to compare with
         s = 1j * np.asarray(w)
         fine = self._interpolate(s, om, idx[:_MAX_NODES_USED])
-        # the same degree from the other five of the six nearest nodes (the fifth swapped for
-        # the sixth): two equally good interpolants, whose difference is the error's size
-        coarse = self._interpolate(s, om, np.delete(idx, _MAX_NODES_USED - 1))
+        if idx.size > _MAX_NODES_USED:
+            # the same degree from the other five of the six nearest nodes (the fifth swapped
+            # for the sixth): two equally good interpolants, whose difference is the error's size
+            coarse = self._interpolate(s, om, np.delete(idx, _MAX_NODES_USED - 1))
+        else:
+            coarse = self._interpolate(s, om, idx[: _MAX_NODES_USED - 1], degrees=(2, 2))
         from .accuracy import error_scales
 
         scale = error_scales(fine, self.outputs, self.inputs)[0]
@@ -631,11 +639,13 @@ class InterpolatedROM:
         """A ROM of the interpolated spectra at ``rotor_speed`` (cached per speed).
 
         Vector fitting of the interpolated spectra over :attr:`omega` (at a node: of the
-        node ROM's spectra), with the nearest node's order and its poles (scaled to the target
-        speed) as the start, realised with a relative rank threshold of 1e-5 (the residues'
-        noise ranks dropped: no ghost copies of a pole in a coupled eigenproblem; the
-        truncation costs about 2e-5 on the reference flap spectra, far below the
-        interpolation tolerance), stable poles when the nodes are stable.
+        node ROM's spectra; on every few samples, checked between them:
+        :func:`~whirlrom.rational.thinning.thinned_fit`), with the nearest node's order and
+        its poles (scaled to the target speed) as the start, realised with a relative rank
+        threshold of 1e-5 (the residues' noise ranks dropped: no ghost copies of a pole in
+        a coupled eigenproblem; the truncation costs about 2e-5 on the reference flap
+        spectra, far below the interpolation tolerance), stable poles when the nodes are
+        stable.
 
         Parameters
         ----------
@@ -659,9 +669,15 @@ class InterpolatedROM:
             opts.setdefault("rank_tol", _REALISATION_RANK_TOL)
             # stable nodes: a pole the fit moves into the right half plane is spurious
             opts.setdefault("stable", all(r.is_stable for r in self.nodes))
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", FitWarning)
-                rom = fit_rom(self.spectra(om), fit_options=fit_opts, **opts)
+            w = self.omega
+
+            def fit(tm):
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", FitWarning)
+                    return fit_rom(tm, fit_options=fit_opts, **opts)
+
+            # the interpolated spectra on a thinned grid, checked between (module thinning)
+            rom = thinned_fit(lambda idx: self.spectra(om, w[idx]), w.size, sample_stride(w, start), fit)
             self._roms[key] = rom
         return rom
 
@@ -710,7 +726,7 @@ def build_parametric_rom(
     tol: float = 1e-3,
     band_factor: float = 1.0,
     omega=None,
-    n_initial: int = 6,
+    n_initial: int = 5,
     max_nodes: int = 12,
     fit_options: dict | None = None,
     nodes: Sequence[PropellerROM] = (),
@@ -718,8 +734,9 @@ def build_parametric_rom(
     """An :class:`InterpolatedROM` over ``rotor_speeds`` with nodes placed where needed.
 
     Starts from ``n_initial`` nodes at the centres of geometric cells over the range of
-    ``rotor_speeds`` (six is the least with an error estimate; the first is computed alone, so
-    that the others can take its order) and any given ``nodes``.
+    ``rotor_speeds`` (five is the least with an error estimate, six give the estimate of two
+    equal interpolants; the first is computed alone, so that the others can take its order)
+    and any given ``nodes``.
     Then, until the estimate (:meth:`InterpolatedROM.error_estimate`) is below ``tol`` at
     every requested speed and at the geometric midpoints between consecutive nodes, or
     ``max_nodes`` is reached, it adds in each gap between nodes the worst point above ``tol``
@@ -781,7 +798,15 @@ def build_parametric_rom(
         cand = set(float(x) for x in speeds)
         cand |= set(float(x) for x in np.sqrt(model.speeds[1:] * model.speeds[:-1]))
         cand = sorted(c for c in cand if not np.any(np.isclose(model.speeds, c, rtol=1e-9)))
-        est = {c: model.error_estimate(c) for c in cand}
+        # on a thinned grid (samples about a least decay rate apart at the lowest speed: the
+        # estimate decides where to refine, its peak needs no finer sampling)
+        lowest = min(min(cand, default=lo), lo)
+        stride = min(
+            sample_stride(model.omega, np.asarray(r.poles) * (lowest / r.operating_point.rotor_speed))
+            for r in model.nodes
+        )
+        w_est = model.omega[::stride]
+        est = {c: model.error_estimate(c, w_est) for c in cand}
         worst_overall = max(est.values(), default=0.0)
         log.info(
             "parametric ROM: %d nodes, worst estimate %.3g (tol %.3g)", len(model.nodes), worst_overall, tol

@@ -232,18 +232,19 @@ def _sensitivities_variational(coupled, op, z_trim, grid, rtol, atol) -> np.ndar
     nz = coupled.n_states
     C = jacobian_fourier(coupled, op, z_trim)
     Om = op.rotor_speed
-    kk = np.arange(C.shape[0])
-    C0 = C[0].real
-    Ch = C[1:]
-
-    def J(t):
-        if Ch.shape[0] == 0:
-            return C0
-        ph = np.exp(1j * kk[1:] * Om * t)
-        return C0 + 2.0 * np.tensordot(ph, Ch, axes=1).real
+    kk = np.arange(1, C.shape[0])
+    # J(t) = C0 + sum_k 2 Re(C_k) cos(k Omega t) - 2 Im(C_k) sin(k Omega t): the real
+    # coefficient matrices stacked, so that J(t) is one matrix-vector product (the RHS is
+    # evaluated some 1200 times per period)
+    basis = np.concatenate([C[:1].real, 2.0 * C[1:].real, -2.0 * C[1:].imag]).reshape(-1, nz * nz)
+    coef = np.empty(basis.shape[0])
+    coef[0] = 1.0
 
     def rhs(t, y):
-        return (J(t) @ y.reshape(nz, nz)).ravel()
+        ph = kk * (Om * t)
+        coef[1:kk.size + 1] = np.cos(ph)
+        coef[kk.size + 1:] = np.sin(ph)
+        return ((coef @ basis).reshape(nz, nz) @ y.reshape(nz, nz)).ravel()
 
     sol = solve_ivp(
         rhs,

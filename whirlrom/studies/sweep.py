@@ -81,6 +81,10 @@ _ZETA_TOL = 1e-10
 # the parametric model was poor there: warned (the target of the rom route is 1e-3)
 _CONFIRM_WARN = 1e-3
 _PARAMETRIC_RTOL = 1e-5  # root of a parametric model before the confirming identification
+# relative half-step of the parametric model's slope at a located root (the Newton step of the
+# confirmation): wide against the fits' noise (1e-7 in the damping ratio), narrow against the
+# curvature (its error is second order in the step)
+_NEWTON_STEP = 1e-3
 
 
 class SweepPointError(RuntimeError):
@@ -110,8 +114,8 @@ class FlutterPoint:
         spectra at the located speed (0 for the exact similarity law); NaN otherwise.
     confirmation_shift : float
         ``rom`` on a parametric model: relative change of the flutter speed made by the one
-        identification at the located speed (the root of the model updated with the ROM
-        identified there, against the root before); NaN otherwise.
+        identification at the located speed (the Newton step on the damping ratio of the ROM
+        identified there, against the root of the parametric model); NaN otherwise.
     """
 
     rotor_speed: float
@@ -499,9 +503,10 @@ def flutter_sweep(
     blades, interpolation between identified node speeds otherwise; see
     :class:`SweepContext`): the grid points and the root-finding steps identify nothing, and
     each flutter point is then confirmed by one identification at the located speed: its ROM
-    joins the parametric model, and the root of the updated model (which passes through the
-    identified ROM there) is the flutter point (``FlutterPoint.confirmation_shift`` says how
-    far it moved).
+    joins the parametric model, and one Newton step on its damping ratio (with the parametric
+    model's slope; the error left is second order in the model's) gives the flutter point
+    (``FlutterPoint.confirmation_shift`` says how far it moved; a shift over 1e-3 is
+    root-found again on the updated model and warned).
     """
     if not isinstance(case, WhirlCase):
         raise TypeError(f"case must be a whirlrom.WhirlCase, got {type(case).__name__}")
@@ -670,6 +675,55 @@ def _solve_parallel(ctx, entry, speeds, options, progress, case, executor):
     return candidates, failures
 
 
+def _confirmed_root(ctx, zeta, mode_at, cache, root, om_a, om_b, xtol, rtol, label):
+    """The flutter point from a root ``root`` of the parametric model: one identification
+    there (``ctx.confirm``), then one Newton step on its damping ratio with the parametric
+    model's slope.
+
+    The confirmed ROM gives the damping ratio ``z_c`` and eigenvalue at ``root`` to the
+    accuracy of an identification at that speed; the slopes ``dz/dOmega`` and
+    ``dlambda/dOmega`` come from the parametric model at ``root +- h``. The step
+    ``-z_c / (dz/dOmega)`` leaves an error of about the step times the slope's relative
+    error (second order in the model's error), so no second root find is needed. A step
+    larger than ``_CONFIRM_WARN`` (relative) means the model was poor there: then the
+    updated model (which holds the confirming node) is root-found again, and a warning says
+    so. Returns ``(root, lambda, model_error, shift_rel)``.
+    """
+    model_error = float(ctx.parametric_model.error_estimate(root))
+    h = _NEWTON_STEP * root
+    lam_lo, lam_hi = mode_at(max(om_a, root - h)), mode_at(min(om_b, root + h))
+    w_lo, w_hi = max(om_a, root - h), min(om_b, root + h)
+    z_slope = float(_eigen.damping_ratio(lam_hi) - _eigen.damping_ratio(lam_lo)) / (w_hi - w_lo)
+    lam_slope = (lam_hi - lam_lo) / (w_hi - w_lo)
+    # one identification at the located speed joins the parametric model (a similarity
+    # model is re-based on it, an interpolated one gains it as a node)
+    ctx.confirm(root)
+    cache.clear()
+    lam_c = mode_at(root)
+    z_c = float(_eigen.damping_ratio(lam_c))
+    step = 0.0 if z_c == 0.0 or z_slope == 0.0 else -z_c / z_slope
+    if abs(step) <= _CONFIRM_WARN * root:
+        return root + step, lam_c + lam_slope * step, model_error, step / root
+    # a large correction: the root of the updated model, which passes through the
+    # identified ROM at ``root``
+    half = max(1e-4, 4.0 * xtol) * root
+    lo_, hi_ = max(om_a, root - half), min(om_b, root + half)
+    for _ in range(12):
+        z_lo, z_hi = (z_c if lo_ == root else zeta(lo_)), zeta(hi_)
+        if z_lo * z_hi <= 0 or (lo_ <= om_a and hi_ >= om_b):
+            break
+        half *= 4.0
+        lo_, hi_ = max(om_a, root - half), min(om_b, root + half)
+    new_root = brentq(zeta, lo_, hi_, xtol=rtol * hi_, rtol=4 * np.finfo(float).eps, maxiter=60)
+    shift_rel = (new_root - root) / root
+    warnings.warn(
+        f"rom flutter point of {label}: the identification at the located speed {root:.6g} rad/s "
+        f"moves it by {shift_rel:.2e} (relative); the parametric model is off there (error estimate "
+        f"{model_error:.2e}): use a smaller SweepContext(parametric_tol=...) or parametric=False",
+        WhirlromWarning, stacklevel=v.user_stacklevel())
+    return new_root, mode_at(new_root), model_error, shift_rel
+
+
 def _locate_crossing(ctx, method, options, om_a, om_b, lam_a, lam_b, shape, label, rtol, onset, narrow,
                      confirm=False):
     """Root of the damping ratio of the mode continuing (lam_a -> lam_b) between om_a and om_b;
@@ -707,8 +761,8 @@ def _locate_crossing(ctx, method, options, om_a, om_b, lam_a, lam_b, shape, labe
             else:
                 om_b = om
                 break
-    # on a parametric model the confirmation's second root find fixes the last digits: the
-    # first root is needed only to about the model's accuracy
+    # on a parametric model the confirmation's Newton step fixes the last digits: the first
+    # root is needed only to about the model's accuracy
     xtol = max(rtol, _PARAMETRIC_RTOL) if confirm else rtol
     if om_a == om_b:
         root = om_a
@@ -717,32 +771,8 @@ def _locate_crossing(ctx, method, options, om_a, om_b, lam_a, lam_b, shape, labe
     lam = mode_at(root)
     model_error = shift_rel = math.nan
     if confirm:
-        # one identification at the located speed joins the parametric model (a similarity
-        # model is re-based on it, an interpolated one gains it as a node); the root of the
-        # updated model, which passes through the identified ROM there, is the flutter point
-        model_error = float(ctx.parametric_model.error_estimate(root))
-        ctx.confirm(root)
-        cache.clear()
-        z0 = zeta(root)
-        half = max(1e-4, 4.0 * xtol) * root
-        lo_, hi_ = max(om_a0, root - half), min(om_b0, root + half)
-        for _ in range(12):
-            z_lo, z_hi = (z0 if lo_ == root else zeta(lo_)), zeta(hi_)
-            if z_lo * z_hi <= 0 or (lo_ <= om_a0 and hi_ >= om_b0):
-                break
-            half *= 4.0
-            lo_, hi_ = max(om_a0, root - half), min(om_b0, root + half)
-        new_root = root if z0 == 0.0 else brentq(zeta, lo_, hi_, xtol=rtol * hi_,
-                                                 rtol=4 * np.finfo(float).eps, maxiter=60)
-        shift_rel = (new_root - root) / root
-        root = new_root
-        lam = mode_at(root)
-        if abs(shift_rel) > _CONFIRM_WARN:
-            warnings.warn(
-                f"rom flutter point of {label}: the identification at the located speed {root:.6g} rad/s "
-                f"moves it by {shift_rel:.2e} (relative); the parametric model is off there (error estimate "
-                f"{model_error:.2e}): use a smaller SweepContext(parametric_tol=...) or parametric=False",
-                WhirlromWarning, stacklevel=3)
+        root, lam, model_error, shift_rel = _confirmed_root(
+            ctx, zeta, mode_at, cache, root, om_a0, om_b0, xtol, rtol, label)
     return FlutterPoint(
         rotor_speed=float(root),
         airspeed=float(ctx.case.airspeed(root)),
