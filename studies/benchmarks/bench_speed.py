@@ -110,6 +110,8 @@ _SWEEP_BEFORE_SCRIPT = textwrap.dedent("""
     warnings.simplefilter("ignore")
     case = ref.case("flap")
     flutter_sweep(case, "exact", context=SweepContext(case))
+    # as in sweep_target: the compiled code loaded, so that both codes run on it
+    SweepContext(case).model.compiled_code().wait()
     t0 = time.perf_counter()
     ex = flutter_sweep(case, "exact", context=SweepContext(case))
     te = time.perf_counter() - t0

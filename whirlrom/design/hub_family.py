@@ -132,10 +132,16 @@ def similarity_derivative(hub: HubStateSpace, rotor_speed: float) -> HubDerivati
         ``dA = A / Omega``, ``dB = (3 B0, 2 B1, B2) / Omega``, ``dC = 0``,
         ``dD = (2 D0, D1, 0) / Omega`` (per rad/s).
     """
+    from ..rational.parametric import SIMILARITY_POWERS
+
     om = v.real_scalar("rotor_speed", rotor_speed, low=0.0, low_open=True)
-    dB = np.asarray(hub.B) * np.array([3.0, 2.0, 1.0])[:, None, None] / om
-    dD = np.asarray(hub.D) * np.array([2.0, 1.0, 0.0])[:, None, None] / om
-    return HubDerivative(np.asarray(hub.A) / om, dB, np.zeros_like(np.asarray(hub.C)), dD)
+
+    def d(matrix, value):
+        # d/dOmega (Omega / Omega_0)^n X_0 at Omega = Omega_0: n X / Omega
+        n = np.asarray(SIMILARITY_POWERS[matrix], float)
+        return np.asarray(value) * (n[:, None, None] if n.ndim else n) / om
+
+    return HubDerivative(d("A", hub.A), d("B", hub.B), d("C", hub.C), d("D", hub.D))
 
 
 def obeys_similarity(case) -> bool:

@@ -63,6 +63,8 @@ __all__ = [
     "build_parametric_rom",
     "spring_parameter",
     "scaled_operating_point",
+    "similarity_factors",
+    "SIMILARITY_POWERS",
 ]
 
 log = logging.getLogger(__name__)
@@ -72,6 +74,29 @@ _SIGNIFICANT = 1e-6  # entries below this fraction of the largest do not set the
 # relative SVD threshold of the residues of :meth:`InterpolatedROM.at`: above the noise of
 # interpolated spectra (1e-6..1e-5), whose ranks would otherwise become ghost copies of poles
 _REALISATION_RANK_TOL = 1e-5
+
+
+SIMILARITY_POWERS = {"A": 1, "B": (3, 2, 1), "C": 0, "D": (2, 1, 0)}
+"""Powers of ``k = Omega / Omega_0`` in the similarity map of a hub state space
+``(A, B0, B1, B2, C, D0, D1, D2)`` (module notes): the one statement of the law that
+:func:`scale_to_speed` and the design package's rotor-speed derivative
+(``d/dOmega k^n = n k^(n-1) / Omega_0``) both use."""
+
+
+def similarity_factors(k: float, matrix: str) -> np.ndarray:
+    """``k`` to the powers of ``SIMILARITY_POWERS[matrix]`` (a scalar array for ``A``, ``C``;
+    shape (3, 1, 1) for the stacked ``B``, ``D``).
+
+    Parameters
+    ----------
+    k : float
+        Speed ratio ``Omega / Omega_0`` (> 0).
+    matrix : {'A', 'B', 'C', 'D'}
+        Which matrix.
+    """
+    powers = np.asarray(SIMILARITY_POWERS[matrix], float)
+    out = float(k) ** powers
+    return out[:, None, None] if out.ndim else out
 
 
 def scaled_operating_point(op: OperatingPoint, rotor_speed: float) -> OperatingPoint:
@@ -132,12 +157,13 @@ def scale_to_speed(model, rotor_speed: float):
     op = scaled_operating_point(op0, rotor_speed)
     k = op.rotor_speed / op0.rotor_speed
     if isinstance(model, PropellerROM):
-        D = np.asarray(model.D) * np.array([k**2, k, 1.0])[:, None, None]
+        # a ROM keeps only B0 (its B1 = B2 = 0): B -> k^3 B
+        D = np.asarray(model.D) * similarity_factors(k, "D")
         prov = dict(model.provenance or {})
         prov["similarity"] = {"from_rotor_speed": op0.rotor_speed, "factor": k}
         return PropellerROM(
-            A=k * np.asarray(model.A),
-            B=k**3 * np.asarray(model.B),
+            A=similarity_factors(k, "A") * np.asarray(model.A),
+            B=similarity_factors(k, "B")[0] * np.asarray(model.B),
             C=np.asarray(model.C),
             D=D,
             inputs=model.inputs,
@@ -163,10 +189,10 @@ def scale_to_speed(model, rotor_speed: float):
             provenance=prov,
         )
     if isinstance(model, HubStateSpace):
-        B = np.asarray(model.B) * np.array([k**3, k**2, k])[:, None, None]
-        D = np.asarray(model.D) * np.array([k**2, k, 1.0])[:, None, None]
+        B = np.asarray(model.B) * similarity_factors(k, "B")
+        D = np.asarray(model.D) * similarity_factors(k, "D")
         return HubStateSpace(
-            k * np.asarray(model.A),
+            similarity_factors(k, "A") * np.asarray(model.A),
             B,
             np.asarray(model.C),
             D,
