@@ -118,8 +118,8 @@ _STAGES = (("spectra", "rigid"), ("spectra", "flap"), ("sweep", "rigid"), ("swee
 
 _WORKER_PLAN = ((("sweep", "flap"),), (("spectra", "rigid"), ("sweep", "rigid"), ("spectra", "flap")))
 """The stages of the two worker processes, the longest task first. Measured (full demo, two
-cores): sweep flap 20.5 s against spectra rigid 3.5 s + sweep rigid 6.5 s + spectra flap
-10.1 s; one worker per blade model would put 30.6 s on the flap worker."""
+cores): sweep flap 18.4 s against spectra rigid 3.4 s + sweep rigid 5.2 s + spectra flap
+3.7 s; one worker per blade model would put 22.1 s on the flap worker."""
 
 
 @dataclass(frozen=True)
