@@ -24,11 +24,11 @@ config
 
 from __future__ import annotations
 
+from ..structure.parameters import StructuralParameter, StructureDerivative, design_parameters, parameter
 from .certify import BoxCertificate, SampledBox, certify_box, largest_certified_box, sample_box, vertex_set
 from .config import run_optimize
 from .hub_family import HubDerivative, PerSpeedHubs, ScaledHub, hub_family, obeys_similarity
 from .optimize import MarginOptimum, Verification, optimize_margins, verify_design
-from .parameters import StructuralParameter, StructureDerivative, design_parameters, parameter
 from .sensitivity import (
     EigenSensitivity,
     eigenvalue_sensitivity,

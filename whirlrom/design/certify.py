@@ -47,8 +47,8 @@ import numpy as np
 from .. import _validation as v
 from .._threads import blas_confined
 from ..coupling.coupled_system import CoupledSystem
+from ..structure.parameters import parameter
 from .lyapunov import _LMI, _real_modal_transform, _sym, _verify
-from .parameters import parameter
 
 __all__ = [
     "BoxCertificate",

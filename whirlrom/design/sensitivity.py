@@ -33,9 +33,9 @@ import scipy.linalg
 from .. import _validation as v
 from ..coupling.coupled_system import LOAD_OF_DOF, CoupledSystem
 from ..labels import HUB_DOFS
+from ..structure.parameters import StructuralParameter, StructureDerivative, parameter
 from ..warnings import AssumptionWarning
 from .hub_family import HubDerivative, similarity_derivative
-from .parameters import StructuralParameter, StructureDerivative, parameter
 
 __all__ = [
     "EigenSensitivity",

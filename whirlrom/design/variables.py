@@ -1,6 +1,6 @@
 """Design variables of a margin optimisation: bounded structural parameters, optionally tied.
 
-A variable sets one structural parameter (:mod:`whirlrom.design.parameters`) or several to the
+A variable sets one structural parameter (:mod:`whirlrom.structure.parameters`) or several to the
 same value (tied, e.g. the pitch and yaw stiffness of an isotropic pylon). The optimiser works
 on a scaled variable in [0, 1], logarithmic for positive bounds spanning more than a decade.
 """
@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from .. import _validation as v
-from .parameters import StructuralParameter, design_parameters, parameter
+from ..structure.parameters import StructuralParameter, design_parameters, parameter
 
 __all__ = ["DesignVariable", "design_variables"]
 

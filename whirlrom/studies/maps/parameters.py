@@ -14,7 +14,9 @@ A map point is a set of parameter values applied to a :class:`~whirlrom.studies.
   advance ratio unless ``airspeed`` is given too), ``airspeed`` (m/s, at the map's rotor
   speed) and ``density`` (kg/m^3).
 
-An uncoupled frequency ``f`` sets the stiffness of its coordinate to ``K = I_total (2 pi f)^2``
+The structural parameters, their values and how they change a structure are those of
+:mod:`whirlrom.structure.parameters` (the catalogue the design package differentiates): an
+uncoupled frequency ``f`` sets the stiffness of its coordinate to ``K = I_total (2 pi f)^2``
 with ``I_total`` the structure's inertia plus the blades' rigid-body share when the propeller
 model carries the blades (``M_b a^2 + J_b / 2`` for the pitch/yaw pylon: 40 kg m^2 for every
 reference case), so that a frequency names the same pylon whatever blade model is coupled.
@@ -25,7 +27,6 @@ point's inertia and pivot distance).
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -33,6 +34,7 @@ import numpy as np
 
 from ...propeller import OperatingPoint
 from ...structure import ModalStructure, Pylon2DOF
+from ...structure.parameters import StructuralParameter, describe_parameter, design_parameters
 
 __all__ = [
     "MapParameter",
@@ -49,7 +51,6 @@ __all__ = [
 
 STRUCTURAL = "structure"
 OPERATING = "operating"
-_TWO_PI = 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -109,44 +110,20 @@ _OPERATING = {
     "density": MapParameter("density", OPERATING, "kg/m^3", "air density", 0.0, False),
 }
 
-_PYLON = {
-    "pitch_frequency_hz": MapParameter(
-        "pitch_frequency_hz", STRUCTURAL, "Hz", "uncoupled pitch frequency", 0.0, False, ("theta",)),
-    "yaw_frequency_hz": MapParameter(
-        "yaw_frequency_hz", STRUCTURAL, "Hz", "uncoupled yaw frequency", 0.0, False, ("psi",)),
-    "frequency_hz": MapParameter(
-        "frequency_hz", STRUCTURAL, "Hz", "uncoupled pitch and yaw frequency", 0.0, False, ("theta", "psi")),
-    "stiffness": MapParameter(
-        "stiffness", STRUCTURAL, "N m/rad", "pitch and yaw stiffness", 0.0, False, ("theta", "psi")),
-    "stiffness_pitch": MapParameter(
-        "stiffness_pitch", STRUCTURAL, "N m/rad", "pitch stiffness", 0.0, False, ("theta",)),
-    "stiffness_yaw": MapParameter(
-        "stiffness_yaw", STRUCTURAL, "N m/rad", "yaw stiffness", 0.0, False, ("psi",)),
-    "inertia_pitch": MapParameter("inertia_pitch", STRUCTURAL, "kg m^2", "pitch inertia", 0.0, True),
-    "inertia_yaw": MapParameter("inertia_yaw", STRUCTURAL, "kg m^2", "yaw inertia", 0.0, True),
-    "pivot_distance": MapParameter("pivot_distance", STRUCTURAL, "m", "pivot distance"),
-    "damping_pitch": MapParameter("damping_pitch", STRUCTURAL, "N m s/rad", "pitch damper", 0.0),
-    "damping_yaw": MapParameter("damping_yaw", STRUCTURAL, "N m s/rad", "yaw damper", 0.0),
-    "polar_inertia": MapParameter("polar_inertia", STRUCTURAL, "kg m^2", "polar inertia", 0.0),
-    "structural_damping": MapParameter("structural_damping", STRUCTURAL, "1", "structural damping g", 0.0),
-}
-# Pylon parameters that set an uncoupled frequency: (pitch, yaw) flags
-_PYLON_FREQUENCY = {"pitch_frequency_hz": (True, False), "yaw_frequency_hz": (False, True),
-                    "frequency_hz": (True, True)}
-_MODAL_ENTRY = re.compile(r"^(stiffness|mass|damping|frequency_hz)\[(.+)\]$")
+# kinds of structural parameter that set a stiffness (two of them on one coordinate conflict)
+_SETS_STIFFNESS = ("stiffness", "frequency")
 
 
-def _modal_parameters(structure: ModalStructure) -> dict[str, MapParameter]:
-    out = {}
-    for d in structure.dofs:
-        out[f"stiffness[{d}]"] = MapParameter(f"stiffness[{d}]", STRUCTURAL, "modal", f"stiffness of {d}",
-                                              0.0, False, (d,))
-        out[f"mass[{d}]"] = MapParameter(f"mass[{d}]", STRUCTURAL, "modal", f"mass of {d}", 0.0, True)
-        out[f"damping[{d}]"] = MapParameter(f"damping[{d}]", STRUCTURAL, "modal", f"damping of {d}", 0.0)
-        out[f"frequency_hz[{d}]"] = MapParameter(f"frequency_hz[{d}]", STRUCTURAL, "Hz",
-                                                 f"uncoupled frequency of {d}", 0.0, False, (d,))
-    out["structural_damping"] = _PYLON["structural_damping"]
-    return out
+def _from_structure(p: StructuralParameter) -> MapParameter:
+    return MapParameter(p.name, STRUCTURAL, p.units, p.description, p.low, p.low_open,
+                        p.dofs if p.kind in _SETS_STIFFNESS else ())
+
+
+def _structural(structure) -> dict[str, StructuralParameter]:
+    """The structure catalogue's parameters of ``structure`` (none for other structure types)."""
+    if isinstance(structure, Pylon2DOF | ModalStructure):
+        return design_parameters(structure)
+    return {}
 
 
 def map_parameters(case) -> dict[str, MapParameter]:
@@ -164,13 +141,7 @@ def map_parameters(case) -> dict[str, MapParameter]:
     dict of str -> MapParameter
         Structural parameters first, then ``rotor_speed``, ``airspeed``, ``density``.
     """
-    st = case.structure
-    if isinstance(st, Pylon2DOF):
-        out = dict(_PYLON)
-    elif isinstance(st, ModalStructure):
-        out = _modal_parameters(st)
-    else:
-        out = {}
+    out = {name: _from_structure(p) for name, p in _structural(case.structure).items()}
     out.update(_OPERATING)
     return out
 
@@ -219,24 +190,9 @@ def describe(name: str) -> str:
     name : str
         A parameter name of :func:`map_parameters` (any structure type).
     """
-    for table in (_PYLON, _OPERATING):
-        if name in table:
-            return table[name].description
-    m = _MODAL_ENTRY.match(name)
-    if m:
-        kind, dof = m.groups()
-        return f"uncoupled frequency of {dof}" if kind == "frequency_hz" else f"{kind} of {dof}"
-    return name.replace("_", " ")
-
-
-def _total_mass(structure, propeller) -> np.ndarray:
-    """Mass matrix of ``structure`` with the blades' rigid-body inertia when the propeller
-    model carries the blades (the inertia an uncoupled frequency refers to)."""
-    if propeller.has_mass:
-        from ...structure.rigid_rotor import with_rigid_rotor
-
-        structure = with_rigid_rotor(structure, propeller)
-    return np.asarray(structure.M, float)
+    if name in _OPERATING:
+        return _OPERATING[name].description
+    return describe_parameter(name) or name.replace("_", " ")
 
 
 def design_value(case, name: str) -> float:
@@ -260,25 +216,10 @@ def design_value(case, name: str) -> float:
         if om is None:
             return math.nan
         return float(om) if name == "rotor_speed" else float(case.operating_point(om).airspeed)
-    if isinstance(st, Pylon2DOF):
-        M = _total_mass(st, case.propeller)
-        f = np.sqrt(np.array([st.stiffness_pitch / M[0, 0], st.stiffness_yaw / M[1, 1]])) / _TWO_PI
-        if name in _PYLON_FREQUENCY:
-            pitch, yaw = _PYLON_FREQUENCY[name]
-            vals = f[[i for i, on in enumerate((pitch, yaw)) if on]]
-        elif name == "stiffness":
-            vals = np.array([st.stiffness_pitch, st.stiffness_yaw])
-        else:
-            return float(getattr(st, name))
-        return float(vals[0]) if np.all(vals == vals[0]) else math.nan
-    if name == "structural_damping":
-        return float(st.structural_damping)
-    kind, dof = _MODAL_ENTRY.match(name).groups()
-    i = st.dofs.index(dof)
-    if kind == "frequency_hz":
-        return float(math.sqrt(st.K[i, i] / _total_mass(st, case.propeller)[i, i]) / _TWO_PI)
-    mat = {"stiffness": st.K, "mass": st.M, "damping": st.D_viscous}[kind]
-    return float(mat[i, i])
+    try:
+        return _structural(st)[name].value(st, case.propeller)
+    except ValueError:  # an isotropic name of an anisotropic pylon
+        return math.nan
 
 
 def structure_at(case, values: Mapping[str, float]):
@@ -302,45 +243,13 @@ def structure_at(case, values: Mapping[str, float]):
     plain = {k: float(v) for k, v in values.items() if k not in _OPERATING}
     if not plain:
         return st
-    if isinstance(st, Pylon2DOF):
-        freq = {k: plain.pop(k) for k in list(plain) if k in _PYLON_FREQUENCY}
-        if "stiffness" in plain:
-            k = plain.pop("stiffness")
-            plain["stiffness_pitch"] = plain["stiffness_yaw"] = k
-        if plain:
-            st = st.replace(**plain)
-        if freq:
-            M = _total_mass(st, case.propeller)
-            new = {}
-            for name, f in freq.items():
-                pitch, yaw = _PYLON_FREQUENCY[name]
-                if pitch:
-                    new["stiffness_pitch"] = M[0, 0] * (_TWO_PI * f) ** 2
-                if yaw:
-                    new["stiffness_yaw"] = M[1, 1] * (_TWO_PI * f) ** 2
-            st = st.replace(**new)
-        return st
-    if not isinstance(st, ModalStructure):  # pragma: no cover - names are checked beforehand
+    catalogue = _structural(st)
+    if not catalogue:  # pragma: no cover - names are checked beforehand
         raise ValueError(f"a {type(st).__name__} has no structural map parameters")
-    M, D, K = (np.array(a, float) for a in (st.M, st.D_viscous, st.K))
-    g = st.structural_damping
-    freq = {}
-    for name, val in plain.items():
-        if name == "structural_damping":
-            g = val
-            continue
-        kind, dof = _MODAL_ENTRY.match(name).groups()
-        i = st.dofs.index(dof)
-        if kind == "frequency_hz":
-            freq[i] = val
-        else:
-            {"stiffness": K, "mass": M, "damping": D}[kind][i, i] = val
-    st = st.replace(M=M, D=D, K=K, structural_damping=g)
-    if freq:
-        Mt = _total_mass(st, case.propeller)
-        for i, f in freq.items():
-            K[i, i] = Mt[i, i] * (_TWO_PI * f) ** 2
-        st = st.replace(K=K)
+    # frequencies last: they use the point's inertia and pivot distance
+    order = sorted(plain, key=lambda k: catalogue[k].kind == "frequency")
+    for name in order:
+        st = catalogue[name].apply(st, plain[name], case.propeller)
     return st
 
 

@@ -19,7 +19,8 @@ case).
 :meth:`StructuralParameter.derivative` returns the exact derivatives ``dM``, ``dD`` (viscous
 plus gyroscopic at the rotor speed), ``dK``, ``dPhi`` and ``dg`` (hysteretic coefficient) of
 the structure's matrices; :mod:`whirlrom.design.sensitivity` turns them into eigenvalue
-derivatives of the coupled system.
+derivatives of the coupled system. Stability maps (:mod:`whirlrom.studies.maps.parameters`)
+vary the same parameters, by the same names, values and rules.
 """
 
 from __future__ import annotations
@@ -31,11 +32,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validation as v
-from ..structure import ModalStructure, Pylon2DOF
+from .modal import ModalStructure
+from .pylon import Pylon2DOF
 
 __all__ = [
     "StructuralParameter",
     "StructureDerivative",
+    "describe_parameter",
     "design_parameters",
     "parameter",
     "total_mass",
@@ -229,10 +232,10 @@ _PYLON: dict[str, StructuralParameter] = {
         StructuralParameter("polar_inertia", "kg m^2", "polar inertia", "gyroscopic", 0.0),
         StructuralParameter("structural_damping", "1", "structural damping g", "hysteretic", 0.0),
         StructuralParameter(
-            "pitch_frequency_hz", "Hz", "uncoupled pitch frequency", "frequency", 0.0, True, ("theta",)
+            "pitch_frequency_hz", "Hz", "uncoupled pitch frequency", "frequency", 0.0, False, ("theta",)
         ),
         StructuralParameter(
-            "yaw_frequency_hz", "Hz", "uncoupled yaw frequency", "frequency", 0.0, True, ("psi",)
+            "yaw_frequency_hz", "Hz", "uncoupled yaw frequency", "frequency", 0.0, False, ("psi",)
         ),
         StructuralParameter(
             "frequency_hz",
@@ -240,7 +243,7 @@ _PYLON: dict[str, StructuralParameter] = {
             "uncoupled pitch and yaw frequency",
             "frequency",
             0.0,
-            True,
+            False,
             ("theta", "psi"),
         ),
     )
@@ -265,7 +268,7 @@ def total_mass(structure, propeller=None) -> np.ndarray:
         The case's propeller; None or massless blades: the structure's own mass matrix.
     """
     if propeller is not None and propeller.has_mass:
-        from ..structure.rigid_rotor import with_rigid_rotor
+        from .rigid_rotor import with_rigid_rotor
 
         structure = with_rigid_rotor(structure, propeller)
     return np.asarray(structure.M, float)
@@ -358,7 +361,7 @@ def _modal_parameters(st: ModalStructure) -> dict[str, StructuralParameter]:
             f"damping[{d}]", "modal", f"damping of {d}", "damping", 0.0, False, (d,)
         )
         out[f"frequency_hz[{d}]"] = StructuralParameter(
-            f"frequency_hz[{d}]", "Hz", f"uncoupled frequency of {d}", "frequency", 0.0, True, (d,)
+            f"frequency_hz[{d}]", "Hz", f"uncoupled frequency of {d}", "frequency", 0.0, False, (d,)
         )
     out["structural_damping"] = _PYLON["structural_damping"]
     return out
@@ -432,6 +435,24 @@ def design_parameters(structure) -> dict[str, StructuralParameter]:
     raise TypeError(
         f"design parameters are defined for Pylon2DOF and ModalStructure, got {type(structure).__name__}"
     )
+
+
+def describe_parameter(name: str) -> str | None:
+    """Words for the parameter called ``name`` of any pylon or modal structure (None for
+    other names), e.g. ``'uncoupled pitch frequency'`` or ``'mass of q1'``.
+
+    Parameters
+    ----------
+    name : str
+        A parameter name.
+    """
+    if name in _PYLON:
+        return _PYLON[name].description
+    m = _MODAL_ENTRY.match(name)
+    if m is None:
+        return None
+    kind, dof = m.groups()
+    return f"uncoupled frequency of {dof}" if kind == "frequency_hz" else f"{kind} of {dof}"
 
 
 def parameter(structure, name) -> StructuralParameter:
