@@ -10,8 +10,8 @@
    against the exact route, both from fresh contexts of one process: target <= 5x, flutter
    point within 1e-3 of exact. Also the interpolation error estimate against the truth (the
    exact linearisation) at the located flutter point.
-3. ``whirlrom demo`` in a fresh process (wall time, including the compilation): target
-   <= 25 s on 2 cores.
+3. ``whirlrom demo`` in a fresh process (wall time, including the compilation; median of
+   ``--runs`` runs, interleaved with the code before when given): target <= 25 s on 2 cores.
 4. A sweep on a Dask ``LocalCluster`` with 2 worker processes against the serial sweep:
    equal results, the speed-up reported.
 
@@ -222,9 +222,21 @@ def main(argv=None) -> dict:
     if args.before:
         rows["sweep_before"] = sweep_before(args.before)
     if not args.skip_demo:
-        rows["demo"] = demo_target(args.demo_out)
+        # interleaved runs (after, before, after, ...): the median of each and of the pair ratios
+        runs, before_runs = [], []
+        for _ in range(args.runs):
+            runs.append(demo_target(args.demo_out))
+            if args.before:
+                before_runs.append(demo_target(args.demo_out + "-before", args.before))
+        rows["demo"] = {"wall": statistics.median(r["wall"] for r in runs), "stages": runs[-1]["stages"],
+                        "walls": [r["wall"] for r in runs]}
         if args.before:
-            rows["demo_before"] = demo_target(args.demo_out + "-before", args.before)
+            rows["demo_before"] = {
+                "wall": statistics.median(r["wall"] for r in before_runs),
+                "ratio": statistics.median(
+                    a["wall"] / b["wall"] for a, b in zip(runs, before_runs, strict=True)
+                ),
+            }
     if not args.skip_dask:
         rows["dask"] = dask_target(args.runs)
     rows["load_end"] = _load()
@@ -250,11 +262,13 @@ def main(argv=None) -> dict:
         print(f"  before: ROM route {b['rom']:.2f} s vs exact route {b['exact']:.2f} s = "
               f"{b['rom'] / b['exact']:.1f}x; flutter point {b['flutter_rel_error']:.2e} off the exact")
     if "demo" in rows:
-        print(f"whirlrom demo (fresh process, incl. compilation): {rows['demo']['wall']:.1f} s "
-              "(target <= 25 s); stages "
-              + json.dumps({k: round(v, 1) for k, v in rows["demo"]["stages"].items()}))
+        d = rows["demo"]
+        print(f"whirlrom demo (fresh process, incl. compilation): median {d['wall']:.1f} s of "
+              f"{len(d['walls'])} ({min(d['walls']):.1f}..{max(d['walls']):.1f}; target <= 25 s); stages "
+              + json.dumps({k: round(v, 1) for k, v in d["stages"].items()}))
     if "demo_before" in rows:
-        print(f"  before: {rows['demo_before']['wall']:.1f} s")
+        print(f"  before: median {rows['demo_before']['wall']:.1f} s; paired ratio now/before "
+              f"{rows['demo_before']['ratio']:.3f}")
     if "dask" in rows:
         d = rows["dask"]
         print(f"flap pk sweep: serial {d['serial']:.2f} s, Dask LocalCluster 2 workers {d['dask']:.2f} s: "
