@@ -38,10 +38,6 @@ def _spectra(poles, weights=None):
     return H, TransferMatrix(OMEGA, H(OMEGA), outputs=OUTPUTS, inputs=INPUTS)
 
 
-def _samples(tm, idx):
-    return TransferMatrix(tm.omega[idx], tm.H[idx], outputs=tm.outputs, inputs=tm.inputs)
-
-
 def _fit(tm, calls, n_poles=6):
     calls.append(tm.omega.size)
     with warnings.catch_warnings():
@@ -67,7 +63,7 @@ def test_stride_follows_the_least_decay_rate():
 def test_a_thinned_fit_is_as_accurate_as_the_fit_of_every_sample():
     H, tm = _spectra([-8.0 + 60j, -12.0 + 200j, -20.0 + 420j])
     calls: list[int] = []
-    thin = thinned_fit(lambda idx: _samples(tm, idx), tm.omega.size, MAX_STRIDE, lambda t: _fit(t, calls))
+    thin = thinned_fit(tm.take, tm.omega.size, MAX_STRIDE, lambda t: _fit(t, calls))
     assert calls == [276]  # one fit, of every fourth sample (and the last): the check passed
     full = _fit(tm, [])
     e_thin, e_full = _err(thin, H), _err(full, H)
@@ -86,7 +82,7 @@ def test_a_stride_over_a_resonance_is_noticed_and_refitted():
     hidden = -0.05 + 1j * spacing * 49.5
     H, tm = _spectra([hidden, -8.0 + 60j, -12.0 + 200j, -20.0 + 420j], weights=[0.5, 60, 200, 420])
     calls: list[int] = []
-    rom = thinned_fit(lambda idx: _samples(tm, idx), tm.omega.size, MAX_STRIDE,
+    rom = thinned_fit(tm.take, tm.omega.size, MAX_STRIDE,
                       lambda t: _fit(t, calls, n_poles=6))
     assert calls == [276, 1101]  # the thinned fit, then the fit of all samples
     full = _fit(tm, [], n_poles=6)

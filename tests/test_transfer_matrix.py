@@ -571,3 +571,14 @@ def test_failed_save_keeps_old_file(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert TransferMatrix.load(path).identical(old)
     assert os.listdir(tmp_path) == ["tm.h5"]
+
+
+def test_take_keeps_the_samples_labels_and_provenance():
+    w = np.linspace(0.0, 10.0, 11)
+    H = (np.arange(11)[:, None, None] * (1 + 1j)) * np.ones((11, 2, 2))
+    tm = TransferMatrix(w, H, outputs=("Fy", "My"), inputs=("y", "theta"), provenance={"method": "test"})
+    sub = tm.take(np.array([0, 3, 10]))
+    assert np.array_equal(sub.omega, w[[0, 3, 10]]) and np.array_equal(sub.H, H[[0, 3, 10]])
+    assert (sub.outputs, sub.inputs, sub.provenance["method"]) == (tm.outputs, tm.inputs, "test")
+    with pytest.raises(TypeError, match="indices"):
+        tm.take(np.array([0.0, 1.0]))

@@ -591,6 +591,27 @@ class TransferMatrix:
                 "Fit a ROM (whirlrom.fit_rom handles a != 0) and use the ROM instead.")
         return self.at(omega)
 
+    def take(self, indices) -> TransferMatrix:
+        """The samples ``indices`` (increasing) as a new :class:`TransferMatrix`, same labels,
+        operating point and provenance (no interpolation; e.g. a thinned grid for a fit).
+
+        Parameters
+        ----------
+        indices : array_like of int
+            Sample indices, strictly increasing.
+        """
+        idx = np.asarray(indices)
+        if idx.ndim != 1 or idx.dtype.kind not in "iu":
+            raise TypeError(f"indices must be a 1-D array of integers, got {indices!r}")
+        return TransferMatrix(
+            self.omega[idx],
+            self.H[idx],
+            outputs=self.outputs,
+            inputs=self.inputs,
+            operating_point=self.operating_point,
+            provenance=self.provenance,
+        )
+
     def resample(self, omega, *, extrapolate: bool = False) -> TransferMatrix:
         """New :class:`TransferMatrix` on the grid ``omega`` (rad/s, strictly increasing),
         interpolated with :meth:`at`; the provenance records the original grid.

@@ -132,16 +132,13 @@ def similarity_derivative(hub: HubStateSpace, rotor_speed: float) -> HubDerivati
         ``dA = A / Omega``, ``dB = (3 B0, 2 B1, B2) / Omega``, ``dC = 0``,
         ``dD = (2 D0, D1, 0) / Omega`` (per rad/s).
     """
-    from ..rational.parametric import SIMILARITY_POWERS
+    from ..rational.parametric import similarity_powers
 
     om = v.real_scalar("rotor_speed", rotor_speed, low=0.0, low_open=True)
-
-    def d(matrix, value):
-        # d/dOmega (Omega / Omega_0)^n X_0 at Omega = Omega_0: n X / Omega
-        n = np.asarray(SIMILARITY_POWERS[matrix], float)
-        return np.asarray(value) * (n[:, None, None] if n.ndim else n) / om
-
-    return HubDerivative(d("A", hub.A), d("B", hub.B), d("C", hub.C), d("D", hub.D))
+    # d/dOmega (Omega / Omega_0)^n X_0 at Omega = Omega_0: n X / Omega
+    dA, dB, dC, dD = (similarity_powers(m) / om * np.asarray(x)
+                      for m, x in (("A", hub.A), ("B", hub.B), ("C", hub.C), ("D", hub.D)))
+    return HubDerivative(dA, dB, dC, dD)
 
 
 def obeys_similarity(case) -> bool:

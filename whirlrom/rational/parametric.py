@@ -63,7 +63,7 @@ __all__ = [
     "build_parametric_rom",
     "spring_parameter",
     "scaled_operating_point",
-    "similarity_factors",
+    "similarity_powers",
     "SIMILARITY_POWERS",
 ]
 
@@ -83,20 +83,18 @@ SIMILARITY_POWERS = {"A": 1, "B": (3, 2, 1), "C": 0, "D": (2, 1, 0)}
 (``d/dOmega k^n = n k^(n-1) / Omega_0``) both use."""
 
 
-def similarity_factors(k: float, matrix: str) -> np.ndarray:
-    """``k`` to the powers of ``SIMILARITY_POWERS[matrix]`` (a scalar array for ``A``, ``C``;
-    shape (3, 1, 1) for the stacked ``B``, ``D``).
+def similarity_powers(matrix: str) -> np.ndarray:
+    """The powers ``SIMILARITY_POWERS[matrix]`` as an array that multiplies the matrix: a
+    scalar for ``A``, ``C``; shape (3, 1, 1) for the stacked ``B``, ``D``. The map is
+    ``X -> k**powers * X``; its rotor-speed derivative at ``Omega`` is ``powers / Omega * X``.
 
     Parameters
     ----------
-    k : float
-        Speed ratio ``Omega / Omega_0`` (> 0).
     matrix : {'A', 'B', 'C', 'D'}
         Which matrix.
     """
     powers = np.asarray(SIMILARITY_POWERS[matrix], float)
-    out = float(k) ** powers
-    return out[:, None, None] if out.ndim else out
+    return powers[:, None, None] if powers.ndim else powers
 
 
 def scaled_operating_point(op: OperatingPoint, rotor_speed: float) -> OperatingPoint:
@@ -158,12 +156,12 @@ def scale_to_speed(model, rotor_speed: float):
     k = op.rotor_speed / op0.rotor_speed
     if isinstance(model, PropellerROM):
         # a ROM keeps only B0 (its B1 = B2 = 0): B -> k^3 B
-        D = np.asarray(model.D) * similarity_factors(k, "D")
+        D = np.asarray(model.D) * k ** similarity_powers("D")
         prov = dict(model.provenance or {})
         prov["similarity"] = {"from_rotor_speed": op0.rotor_speed, "factor": k}
         return PropellerROM(
-            A=similarity_factors(k, "A") * np.asarray(model.A),
-            B=similarity_factors(k, "B")[0] * np.asarray(model.B),
+            A=k ** similarity_powers("A") * np.asarray(model.A),
+            B=k ** similarity_powers("B")[0] * np.asarray(model.B),
             C=np.asarray(model.C),
             D=D,
             inputs=model.inputs,
@@ -189,10 +187,10 @@ def scale_to_speed(model, rotor_speed: float):
             provenance=prov,
         )
     if isinstance(model, HubStateSpace):
-        B = np.asarray(model.B) * similarity_factors(k, "B")
-        D = np.asarray(model.D) * similarity_factors(k, "D")
+        B = np.asarray(model.B) * k ** similarity_powers("B")
+        D = np.asarray(model.D) * k ** similarity_powers("D")
         return HubStateSpace(
-            similarity_factors(k, "A") * np.asarray(model.A),
+            k ** similarity_powers("A") * np.asarray(model.A),
             B,
             np.asarray(model.C),
             D,

@@ -19,7 +19,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .accuracy import error_scales
+from .accuracy import _accuracy, error_scales
 
 __all__ = ["sample_stride", "thinned_fit", "MAX_STRIDE", "CHECK_SLACK"]
 
@@ -83,8 +83,9 @@ def thinned_fit(spectra: Callable, n: int, stride: int, fit: Callable):
     check = np.setdiff1d(every[stride // 2::stride], kept)
     tm = spectra(check)
     H = np.asarray(tm.H)
-    scale = np.maximum(error_scales(H, tm.outputs, tm.inputs)[0], 1e-300)
-    err_check = float(np.max(np.max(np.abs(rom.transfer_s(tm.s) - H), axis=0) / scale))
+    # the measure of the fit's own max_error, on the samples it has not seen
+    err_check = _accuracy(rom.transfer_s(tm.s), H, error_scales(H, tm.outputs, tm.inputs), tm.outputs,
+                          tm.inputs, tm.omega, tm.abscissa).max()
     fitted = float(rom.provenance["result"]["max_error"])
     if err_check > max(CHECK_SLACK * fitted, 1e-14):
         return fit(spectra(every))

@@ -48,14 +48,6 @@ PARAMETRIC_KINDS = ("auto", "similarity", "interpolation")
 _MODELS: dict = {}
 
 
-def _samples(tm, idx):
-    """The samples ``idx`` of ``tm`` (a TransferMatrix with the same labels and provenance)."""
-    from ..transfer_matrix import TransferMatrix
-
-    return TransferMatrix(tm.omega[idx], tm.H[idx], outputs=tm.outputs, inputs=tm.inputs,
-                          operating_point=tm.operating_point, provenance=tm.provenance)
-
-
 def shared_model(propeller, aero):
     """The process's :class:`~whirlrom.model.PropellerModel` of ``(propeller, aero)``: built
     once (the symbolic build takes a second for the flap model), shared by every context and
@@ -275,19 +267,15 @@ class SweepContext:
         self.timings["parametric model"] += time.perf_counter() - t0
         return rom
 
-    def _fit(self, tm, opts: dict, tag: tuple, thin_poles=False):
+    def _fit(self, tm, opts: dict, tag: tuple, stride: int = 1):
         """``fit_rom(tm, **opts)``, through the disk cache when there is one (key: the case's
-        identification inputs, ``tag`` and the fit options). ``thin_poles`` other than False
-        (a node: None or the expected poles): on a thinned grid, checked between
-        (:func:`~whirlrom.rational.thinning.thinned_fit`)."""
+        identification inputs, ``tag`` and the fit options); on every ``stride``-th sample,
+        checked between (:func:`~whirlrom.rational.thinning.thinned_fit`)."""
         from ..rational import PropellerROM, fit_rom
-        from ..rational.thinning import sample_stride, thinned_fit
+        from ..rational.thinning import thinned_fit
 
         def compute():
-            if thin_poles is False:
-                return fit_rom(tm, **opts)
-            return thinned_fit(lambda idx: _samples(tm, idx), tm.omega.size,
-                               sample_stride(tm.omega, thin_poles), lambda t: fit_rom(t, **opts))
+            return thinned_fit(tm.take, tm.omega.size, stride, lambda t: fit_rom(t, **opts))
 
         if self._store is None:
             return compute()
@@ -306,7 +294,7 @@ class SweepContext:
             tag,
             sorted(opts.items()),
             np.asarray(tm.omega),
-            thin_poles is not False,
+            stride,
         )
         return self._store.get_or_compute(PropellerROM, "rom", key, compute)
 
@@ -388,7 +376,9 @@ class SweepContext:
                 if initial_poles is not None:
                     fit_opts["initial_poles"] = np.asarray(initial_poles, complex)
                 opts["fit_options"] = fit_opts
-            rom = self._fit(tm, opts, ("node",) + key, initial_poles)
+            from ..rational.thinning import sample_stride
+
+            rom = self._fit(tm, opts, ("node",) + key, sample_stride(tm.omega, initial_poles))
             self.timings["fit"] += time.perf_counter() - t0
             self._nodes[key] = rom
         return rom
