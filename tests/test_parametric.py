@@ -238,3 +238,70 @@ def test_rom_route_on_the_parametric_model_finds_the_exact_flutter_point(blade):
         assert isinstance(ctx.parametric_model, InterpolatedROM)
         # one node more than the initial five: the confirming identification
         assert len(ctx.parametric_model.nodes) == 6
+
+
+class _Confirming:
+    """A stand-in for a SweepContext on a parametric model: the damping ratio of the mode is
+    ``zeta(Omega)`` before the confirming identification and ``zeta_after(Omega)`` after it."""
+
+    def __init__(self, zeta, zeta_after):
+        self.curves, self.confirmed_at = [zeta, zeta_after], None
+        self.parametric_model = self
+
+    def error_estimate(self, rotor_speed):
+        return 0.0
+
+    def confirm(self, rotor_speed):
+        self.confirmed_at = rotor_speed
+        self.curves.pop(0)
+
+    def mode_at(self, om):
+        z = self.curves[0](om)
+        return 20.0 * (-z + 1j * math.sqrt(1.0 - z * z))  # 1/s: |lambda| = 20, damping ratio z
+
+
+def _confirm(zeta, zeta_after, root):
+    import whirlrom._eigen as eig
+    from whirlrom.studies.sweep import _confirmed_root
+
+    ctx = _Confirming(zeta, zeta_after)
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        out = _confirmed_root(ctx, lambda om: float(eig.damping_ratio(ctx.mode_at(om))), ctx.mode_at, {},
+                              root, 90.0, 110.0, 1e-5, 1e-12, "test mode")
+    assert ctx.confirmed_at == root
+    return out, [str(r.message) for r in rec]
+
+
+def test_confirmation_newton_step_against_the_closed_form_root():
+    # the model's root 100 with a slope 10 % too steep; the identified curve's root 100.05:
+    # one Newton step with the model's slope lands at 100 + 0.05 / 1.1, i.e. off the truth by
+    # the step times the slope's relative error (first order in each, second order in all)
+    def before(om):
+        return 1.1e-3 * (100.0 - om)
+
+    def after(om):
+        return 1e-3 * (100.05 - om)
+
+    (root, lam, model_error, shift), warned = _confirm(before, after, 100.0)
+    # the step by hand (the central difference of a linear curve is exact): observed 0 apart
+    assert root == pytest.approx(100.0 + 0.05 / 1.1, rel=1e-12)
+    assert abs(root - 100.05) <= 0.05 * 0.1  # step x relative slope error
+    assert shift == pytest.approx(0.05 / 1.1 / 100.0, rel=1e-9) and model_error == 0.0 and not warned
+    # the eigenvalue moved along the model's slope, z_c + slope * step = 0: no damping left
+    assert float(-lam.real / abs(lam)) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_large_confirmation_shift_is_root_found_again_and_warned():
+    def before(om):
+        return 1e-3 * (100.0 - om)
+
+    def after(om):
+        return 1e-3 * (100.5 - om) * (1.0 + 0.02 * (om - 100.0))
+
+    (root, lam, _, shift), warned = _confirm(before, after, 100.0)
+    # a 5e-3 shift (over the 1e-3 limit of one Newton step): the root of the updated curve, to
+    # brentq's xtol (1e-12 relative; observed 3e-14)
+    assert root == pytest.approx(100.5, rel=2e-12)
+    assert shift == pytest.approx(5e-3, rel=1e-9)
+    assert len(warned) == 1 and "moves it by 5.00e-03" in warned[0] and "test mode" in warned[0]

@@ -691,8 +691,8 @@ def _confirmed_root(ctx, zeta, mode_at, cache, root, om_a, om_b, xtol, rtol, lab
     """
     model_error = float(ctx.parametric_model.error_estimate(root))
     h = _NEWTON_STEP * root
-    lam_lo, lam_hi = mode_at(max(om_a, root - h)), mode_at(min(om_b, root + h))
     w_lo, w_hi = max(om_a, root - h), min(om_b, root + h)
+    lam_lo, lam_hi = mode_at(w_lo), mode_at(w_hi)
     z_slope = float(_eigen.damping_ratio(lam_hi) - _eigen.damping_ratio(lam_lo)) / (w_hi - w_lo)
     lam_slope = (lam_hi - lam_lo) / (w_hi - w_lo)
     # one identification at the located speed joins the parametric model (a similarity
