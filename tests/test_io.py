@@ -471,3 +471,19 @@ def test_package_modules_partition_the_public_names():
     # the names other modules of the package use beside __all__
     assert wio.COMPLEX_LAYOUT == "real_imag_last_axis"
     assert wio._package_version() == whirlrom.__version__
+
+
+def test_write_text_replaces_atomically_and_names_the_path(tmp_path):
+    from whirlrom.io import write_text
+
+    dest = tmp_path / "summary.json"
+    dest.write_text("old")
+    write_text(dest, '{"a": 1}\n')
+    assert dest.read_text() == '{"a": 1}\n'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.json"]  # no temporary left
+    with pytest.raises(TypeError, match="text"):
+        write_text(dest, b"bytes")
+    missing = tmp_path / "no_such_folder" / "x.json"
+    with pytest.raises(OSError, match="no_such_folder"):
+        write_text(missing, "x")
+    assert dest.read_text() == '{"a": 1}\n'

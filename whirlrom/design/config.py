@@ -16,8 +16,6 @@ in the one schema of :mod:`whirlrom.config` (``docs/configuration.md``), which r
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -25,8 +23,8 @@ __all__ = ["run_optimize", "write_json"]
 
 
 def write_json(path, data) -> None:
-    """Write ``data`` as JSON to ``path`` atomically (temporary file in the same folder, then
-    :func:`os.replace`); an existing file is replaced only on success.
+    """Write ``data`` as JSON to ``path`` atomically (:func:`whirlrom.io.files.write_text`); an
+    existing file is replaced only on success.
 
     Parameters
     ----------
@@ -35,18 +33,9 @@ def write_json(path, data) -> None:
     data : object
         JSON-serialisable value.
     """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(data, f, indent=2, allow_nan=True)
-            f.write("\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    from ..io.files import write_text
+
+    write_text(path, json.dumps(data, indent=2, allow_nan=True) + "\n")
 
 
 def run_optimize(case, settings, *, out=None, context=None, progress: bool = False):

@@ -52,6 +52,7 @@ from .files import (
     read_header,
     remove_orphans,
     write_file,
+    write_text,
 )
 from .files import _package_version as _package_version  # used by the file-writing classes
 from .plain_values import (
@@ -76,6 +77,7 @@ __all__ = [
     "FileHeader",
     "FrozenDict",
     "write_file",
+    "write_text",
     "check_writable",
     "remove_orphans",
     "ORPHAN_AGE_S",

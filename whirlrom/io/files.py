@@ -52,8 +52,8 @@ from .._version import __version__
 from .datasets import CHECKSUMS
 from .errors import CorruptFileError, FileKindError, SchemaVersionError
 
-__all__ = ["FileHeader", "write_file", "open_file", "read_header", "check_writable", "remove_orphans",
-           "ORPHAN_AGE_S"]
+__all__ = ["FileHeader", "write_file", "write_text", "open_file", "read_header", "check_writable",
+           "remove_orphans", "ORPHAN_AGE_S"]
 
 ORPHAN_AGE_S = 3600.0
 """Age (s since the last modification) from which a dead writer's temporary file is removed."""
@@ -130,10 +130,7 @@ def write_file(path, kind: str, schema_version: int) -> Iterator[h5py.File]:
         or schema_version < 1
     ):
         raise ValueError(f"schema_version must be an integer >= 1, got {schema_version!r}")
-    directory = check_writable(path)
-    remove_orphans(directory)
-    tmp = _create_temp(directory, os.path.basename(path), path)
-    try:
+    with _replacing(path) as tmp:
         try:
             h5 = h5py.File(tmp, "w")
         except OSError as exc:
@@ -148,6 +145,20 @@ def write_file(path, kind: str, schema_version: int) -> Iterator[h5py.File]:
             h5.flush()
         finally:
             h5.close()
+    logger.debug("wrote %s (%s, schema %d)", path, kind, schema_version)
+
+
+@contextlib.contextmanager
+def _replacing(path: str) -> Iterator[str]:
+    """A temporary file beside ``path`` (yielded by name) that replaces ``path`` when the
+    block completes, durably; removed on any exception. The rules of every whirlrom writer:
+    :func:`check_writable` first, dead writers' orphans removed, a short unique temporary
+    name, the permissions a plain ``open()`` would give."""
+    directory = check_writable(path)
+    remove_orphans(directory)
+    tmp = _create_temp(directory, os.path.basename(path), path)
+    try:
+        yield tmp
         try:
             _fsync_path(tmp)
             _set_mode(tmp, path)
@@ -159,7 +170,27 @@ def write_file(path, kind: str, schema_version: int) -> Iterator[h5py.File]:
             os.unlink(tmp)
         raise
     _fsync_dir(directory)
-    logger.debug("wrote %s (%s, schema %d)", path, kind, schema_version)
+
+
+def write_text(path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically, by the rules of :func:`write_file`
+    (the JSON and text results of the studies and the command line).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination file; its directory must exist. An existing file is replaced only on
+        success.
+    text : str
+        The content.
+    """
+    if not isinstance(text, str):
+        raise TypeError(f"text must be a str, got {type(text).__name__}")
+    path = os.fspath(path)
+    with _replacing(path) as tmp:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    logger.debug("wrote %s (text)", path)
 
 
 def _naming(exc: OSError, path: str, what: str) -> OSError:

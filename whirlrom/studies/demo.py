@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import _interrupts
+from ..io.files import write_text
 
 __all__ = ["run_demo", "run_stages", "DemoTask", "DemoResult", "DEMO_METHODS"]
 
@@ -297,11 +298,8 @@ def _run_demo(out_dir, quick, progress, methods, executor) -> DemoResult:
 
     def write_summary():
         timings["total"] = time.perf_counter() - t_start
-        for name, text in (("summary.json", json.dumps(summary, indent=2, default=str)),
-                           ("summary.txt", res.summary_text() + "\n")):
-            tmp = out / f".{name}.tmp"
-            tmp.write_text(text)
-            tmp.replace(out / name)
+        write_text(out / "summary.json", json.dumps(summary, indent=2, default=str))
+        write_text(out / "summary.txt", res.summary_text() + "\n")
 
     def merge(part):
         for key in ("spectra", "flutter", "sweep_timings_s"):

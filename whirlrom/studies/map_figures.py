@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import reference as ref
+from ..io.files import write_text
 from .maps import StabilityMap, stability_map
 from .maps.parameters import describe
 
@@ -598,8 +599,8 @@ def map_script(study: str, argv=None, doc: str | None = None) -> dict:
         p = out / f"{res.name}_{key.replace(' ', '_')}.h5"
         m.save(p)
         data[key] = p
-    (out / f"{res.name}.json").write_text(
-        json.dumps(_plain(res.numbers), indent=2, default=_json_default, allow_nan=False))
+    write_text(out / f"{res.name}.json",
+               json.dumps(_plain(res.numbers), indent=2, default=_json_default, allow_nan=False))
     for key, m in res.maps.items():
         print(f"[{key}] " + m.summary())
     print(json.dumps(_plain(res.numbers), indent=2, default=_json_default))

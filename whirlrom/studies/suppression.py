@@ -32,6 +32,7 @@ from .. import reference as ref
 from ..coupling import CoupledSystem
 from ..coupling.nonlinear import CoupledPropellerModel
 from ..identification import identify
+from ..io.files import write_text
 from ..model import PropellerModel
 from ..rational import fit_rom
 from ..solvers.modal_id import matrix_pencil
@@ -303,7 +304,7 @@ def run_active_suppression(out, settings: SuppressionSettings | None = None, *,
         "free_decay": [{k: v for k, v in d.items() if not k.startswith("_")} for d in decays],
         "wall_time_s": time.perf_counter() - t_all,
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    write_text(out / "summary.json", json.dumps(summary, indent=1))
     _figures(out, table, K, decays, s)
     summary["controller_model"] = K
     return summary

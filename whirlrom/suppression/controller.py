@@ -20,7 +20,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -29,7 +28,7 @@ from scipy.optimize import minimize_scalar
 
 from .. import _validation as v
 from ..hub_model import HubStateSpace
-from ..io.files import _set_mode
+from ..io.files import write_text
 from ..labels import INPUT_UNITS, PITCH_INPUTS
 
 __all__ = [
@@ -172,20 +171,7 @@ def save_controller(path, controller: HubStateSpace) -> None:
         "states": list(K.states),
         "units": {lab: INPUT_UNITS.get(lab, "rad") for lab in K.inputs + K.outputs},
     }
-    path = Path(os.fspath(path))
-    text = json.dumps(data, indent=1)
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=".wr", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        _set_mode(tmp, str(path))  # the permissions a plain open() would give
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_text(path, json.dumps(data, indent=1))
 
 
 def load_controller(path) -> HubStateSpace:
